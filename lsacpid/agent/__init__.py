@@ -1,0 +1,1 @@
+"""Hand-written LSAC agent: networks, replay buffer, algorithm."""

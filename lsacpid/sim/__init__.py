@@ -1,0 +1,1 @@
+"""PyBullet simulation: world (ground, physics clock), robot (URDF, v/omega -> wheels), camera."""
