@@ -1,0 +1,14 @@
+"""The project's expected errors. Anything raised as an ``LsacpidError`` is bad input or a bad
+file that the user can fix: the CLI prints its message on one line and exits with code 2."""
+
+
+class LsacpidError(Exception):
+    """An error the user can fix (bad config, path, file or argument)."""
+
+
+class ConfigError(LsacpidError):
+    """A config or path file is malformed, has an unknown key, or a value out of range."""
+
+
+class CheckpointError(LsacpidError):
+    """A checkpoint file is missing, corrupt, or does not match the agent it is loaded into."""
