@@ -1,0 +1,379 @@
+"""LSAC: the paper's soft actor-critic with a state-value network (Eqs. JV, JQ, Jpi; Algorithm 1).
+
+Interface (what the runner uses)::
+
+    agent = LSAC(obs_dim, act_dim, LSACConfig(), seed)
+    k = agent.act(obs)                        # in [-1, 1]^act_dim; uniform random during warm-up
+    losses = agent.observe(obs, k, r, next_obs, terminated)   # store + scheduled update(s)
+    agent.update()                            # one gradient step on a sampled minibatch
+    agent.save(path, include_buffer=True)     # atomic; LSAC.from_checkpoint(path) / agent.load(path)
+    agent.total_steps, agent.updates          # counters (part of the checkpoint)
+
+``observe`` returns the losses of its last gradient step, ``{"q", "v", "pi", "entropy",
+"alpha"}``, or ``None`` when no step ran. The reward passed in is the one to learn from: the
+Lyapunov shaping (R^lyap) is applied by ``lsacpid.reward`` before it reaches the agent, so this
+module is plain SAC and lambda = 0 needs nothing here. ``terminated`` must be False for a
+time-limit truncation (the target then bootstraps through V(s')).
+
+Algorithm (the original V-net SAC of Haarnoja et al. 2018, as in the paper): per update, sample
+a minibatch; JV regresses V_psi(s) on min_i Q_theta_i(s, k~pi) - alpha log pi(k|s); JQ regresses
+both Q_theta_i(s, k) on r + gamma (1 - done) V_psibar(s'); Jpi minimises
+alpha log pi(k|s) - min_i Q_theta_i(s, k~pi) through the reparameterised sample; then
+psibar <- chi psi + (1 - chi) psibar (Polyak, every step). The paper's Algorithm 1 lists the
+three updates in sequence; like the original SAC implementation we compute all three losses
+from the same parameters and take one step: the losses are summed, each network's parameters
+receive the gradient of its own loss only (targets are detached and the critics' parameters are
+detached inside Jpi), and because Adam is element-wise one Adam over all parameters is exactly
+three Adams with the paper's shared learning rate. This costs one backward pass instead of three.
+
+Choices where the paper is silent: log std clamped to [-20, 2]; min of the twin critics in JV
+and Jpi (as in the original SAC); uniform random actions for ``warmup_steps`` steps and no
+updates before then or before the buffer holds one batch ("|D| > b" in Algorithm 1);
+``reward_scale`` multiplies the stored reward in JQ (1.0 = the paper); optional automatic
+temperature (``auto_alpha``) with target entropy -act_dim.
+
+A loss or gradient that is NaN/Inf raises ``TrainingDiverged`` before the optimiser step, so the
+parameters (and any checkpoint saved earlier) stay as they were.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import random
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from lsacpid.agent.buffer import ReplayBuffer
+from lsacpid.agent.networks import Actor, QEnsemble, mlp
+from lsacpid.errors import CheckpointError, ConfigError, LsacpidError
+
+CHECKPOINT_FORMAT = "lsacpid-agent-1"
+# config fields that fix tensor shapes: a checkpoint must agree with the agent on these
+_ARCH_FIELDS = ("hidden", "n_hidden_layers", "auto_alpha")
+
+
+class TrainingDiverged(LsacpidError):
+    """A loss or gradient became NaN or infinite; the update was not applied."""
+
+
+@dataclass
+class LSACConfig:
+    """Every LSAC hyperparameter; defaults are the paper's parameter table."""
+
+    hidden: int = 256  # width of each hidden layer
+    n_hidden_layers: int = 2
+    lr: float = 3e-4  # Adam, every network
+    gamma: float = 0.99
+    tau: float = 0.005  # the paper's chi: target-V smoothing coefficient
+    alpha: float = 1.0  # temperature (initial value when auto_alpha)
+    auto_alpha: bool = False
+    target_entropy: float | None = None  # None: -act_dim
+    batch_size: int = 512
+    buffer_size: int = 2_000_000
+    warmup_steps: int = 1000  # uniform random actions, no updates
+    update_every: int = 1  # environment steps between update rounds
+    gradient_steps: int = 1  # gradient steps per round
+    reward_scale: float = 1.0
+    device: str = "auto"  # auto: CUDA when available, else CPU
+    torch_threads: int = 1
+    compile: bool = False  # torch.compile the loss computation
+
+    def __post_init__(self) -> None:
+        positive = ("hidden", "n_hidden_layers", "lr", "batch_size", "buffer_size", "update_every",
+                    "gradient_steps", "torch_threads")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"agent.{name} must be > 0, got {getattr(self, name)}")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ConfigError(f"agent.gamma must be in [0, 1], got {self.gamma}")
+        if not 0.0 < self.tau <= 1.0:
+            raise ConfigError(f"agent.tau must be in (0, 1], got {self.tau}")
+        if not self.alpha > 0.0:
+            raise ConfigError(f"agent.alpha must be > 0, got {self.alpha}")
+        if self.warmup_steps < 0:
+            raise ConfigError(f"agent.warmup_steps must be >= 0, got {self.warmup_steps}")
+        if self.buffer_size < self.batch_size:
+            raise ConfigError(f"agent.buffer_size ({self.buffer_size}) must be >= batch_size ({self.batch_size})")
+        if self.device != "auto" and not (self.device == "cpu" or self.device.startswith("cuda")):
+            raise ConfigError(f"agent.device must be auto, cpu or cuda[:N], got {self.device!r}")
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` -> CUDA when available, else CPU; an explicit CUDA device must exist."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise ConfigError(f"agent.device={name} but no CUDA device is available")
+    return torch.device(name)
+
+
+class LSAC:
+    """The agent: networks, optimiser, replay buffer, random generators and counters."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: LSACConfig | None = None, seed: int = 0):
+        self.cfg = cfg = cfg if cfg is not None else LSACConfig()
+        self.obs_dim, self.act_dim, self.seed = obs_dim, act_dim, seed
+        torch.set_num_threads(cfg.torch_threads)
+        self.device = dev = resolve_device(cfg.device)
+        self.gen = torch.Generator(dev).manual_seed(seed)  # minibatch indices and policy noise
+        self.np_rng = np.random.default_rng(seed)  # warm-up actions
+
+        h, n = cfg.hidden, cfg.n_hidden_layers
+        with torch.random.fork_rng(devices=[]):  # seeded initialisation, global RNG untouched
+            torch.manual_seed(seed)
+            self.actor = Actor(obs_dim, act_dim, h, n).to(dev)
+            self.q = QEnsemble(obs_dim, act_dim, h, n).to(dev)
+            self.v = mlp(obs_dim, 1, h, n).to(dev)
+            self.v_target = mlp(obs_dim, 1, h, n).to(dev)
+        self.v_target.load_state_dict(self.v.state_dict())
+        self.v_target.requires_grad_(False)
+        self.log_alpha = torch.tensor(float(np.log(cfg.alpha)), device=dev, requires_grad=cfg.auto_alpha)
+        self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
+
+        self.params = [*self.actor.parameters(), *self.q.parameters(), *self.v.parameters()]
+        if cfg.auto_alpha:
+            self.params.append(self.log_alpha)
+        self.optimizer = torch.optim.Adam(self.params, lr=cfg.lr, **_fast_adam_flags(dev))
+        self._v_params = list(self.v.parameters())
+        self._v_target_params = list(self.v_target.parameters())
+
+        self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size, cfg.batch_size, dev)
+        self._eps = torch.empty(cfg.batch_size, act_dim, device=dev)
+        self._losses = torch.compile(self._compute_losses) if cfg.compile else self._compute_losses
+        self.total_steps = 0  # environment steps observed
+        self.updates = 0  # gradient steps taken
+
+    # ------------------------------------------------------------------ acting
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        """Action(s) in [-1, 1]^act_dim for one observation (obs_dim,) or a batch (N, obs_dim).
+
+        During warm-up (``total_steps < warmup_steps``) a stochastic call returns uniform random
+        actions from the agent's own generator; a deterministic call always uses tanh(mean).
+        """
+        obs = np.asarray(obs, dtype=np.float32)
+        shape = obs.shape[:-1] + (self.act_dim,)
+        if not deterministic and self.total_steps < self.cfg.warmup_steps:
+            return self.np_rng.uniform(-1.0, 1.0, size=shape).astype(np.float32)
+        with torch.no_grad():
+            x = torch.as_tensor(obs, device=self.device).reshape(-1, self.obs_dim)
+            if deterministic:
+                a = self.actor.deterministic(x)
+            else:
+                eps = torch.randn(x.shape[0], self.act_dim, generator=self.gen, device=self.device)
+                a = self.actor.sample(x, eps)[0]
+        return a.cpu().numpy().reshape(shape)
+
+    def observe(self, obs, action, reward: float, next_obs, terminated: bool) -> dict[str, float] | None:
+        """Store a transition and run the scheduled gradient step(s); their last losses or None."""
+        self.buffer.add(obs, action, reward, next_obs, terminated)
+        self.total_steps += 1
+        cfg = self.cfg
+        if (self.total_steps < cfg.warmup_steps or len(self.buffer) < cfg.batch_size
+                or self.total_steps % cfg.update_every):
+            return None
+        for _ in range(cfg.gradient_steps):
+            losses = self.update()
+        return losses
+
+    # ------------------------------------------------------------------ learning
+    def _compute_losses(self, obs, act, rew, next_obs, done, eps):
+        """The three (four with auto alpha) losses of one minibatch, summed, and their values."""
+        cfg = self.cfg
+        alpha = self.log_alpha.detach().exp()
+        with torch.no_grad():
+            # target of (JQ): r + gamma * V_psibar(s'), no bootstrap after a termination
+            q_backup = cfg.reward_scale * rew + cfg.gamma * (1.0 - done) * self.v_target(next_obs)
+        k_pi, log_pi = self.actor.sample(obs, eps)
+        # critics at the sampled action, with their parameters detached: the gradient of (Jpi)
+        # reaches the actor through k_pi only
+        q_pi = self.q(obs, k_pi, detach=True).amin(0)
+        # (JQ): J_Q(theta_i) = E[1/2 (Q_theta_i(s, k) - (r + gamma V_psibar(s')))^2], i = 1, 2
+        loss_q = 0.5 * (self.q(obs, act) - q_backup).square().mean(dim=(1, 2)).sum()
+        # (JV): J_V(psi) = E_s[1/2 (V_psi(s) - E_k~pi[Q_theta(s, k) - alpha log pi(k|s)])^2]
+        v_backup = (q_pi - alpha * log_pi).detach()
+        loss_v = 0.5 * (self.v(obs) - v_backup).square().mean()
+        # (Jpi): J_pi(phi) = E_s,eps[alpha log pi(f_phi(eps; s)|s) - Q_theta(s, f_phi(eps; s))]
+        loss_pi = (alpha * log_pi - q_pi).mean()
+        total = loss_q + loss_v + loss_pi
+        entropy = -log_pi.detach().mean()
+        if cfg.auto_alpha:
+            # temperature loss: J(alpha) = E[-alpha (log pi + target entropy)] (log alpha form)
+            total = total - self.log_alpha * (self.target_entropy - entropy)
+        values = torch.stack([loss_q.detach(), loss_v.detach(), loss_pi.detach(), entropy, alpha])
+        return total, values
+
+    def update(self) -> dict[str, float]:
+        """One gradient step of V, both Q and pi (and alpha) on a sampled minibatch, then Polyak."""
+        obs, act, rew, next_obs, done = self.buffer.sample(self.gen)
+        torch.randn(self._eps.shape, generator=self.gen, out=self._eps)
+        total, values = self._losses(obs, act, rew, next_obs, done, self._eps)
+        self.optimizer.zero_grad(set_to_none=False)
+        total.backward()
+        grad_norms = torch._foreach_norm([p.grad for p in self.params])
+        finite = torch.isfinite(values).all() & torch.isfinite(torch.stack(grad_norms)).all()
+        q, v, pi, entropy, alpha = values.tolist()
+        if not bool(finite):
+            raise TrainingDiverged(f"non-finite loss or gradient at update {self.updates + 1} "
+                                   f"(q={q}, v={v}, pi={pi}); parameters left unchanged")
+        self.optimizer.step()
+        with torch.no_grad():  # psibar <- chi psi + (1 - chi) psibar
+            torch._foreach_lerp_(self._v_target_params, self._v_params, self.cfg.tau)
+        self.updates += 1
+        return {"q": q, "v": v, "pi": pi, "entropy": entropy, "alpha": alpha}
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_dict(self, include_buffer: bool = True) -> dict:
+        """Everything needed to continue training bit for bit; plain containers and tensors only,
+        so that ``torch.load(weights_only=True)`` reads it."""
+        rng = {
+            "device_type": self.device.type,
+            "agent_torch": self.gen.get_state(),
+            "agent_numpy": json.dumps(self.np_rng.bit_generator.state),  # 128-bit ints as text
+            "python": _python_state_to_plain(random.getstate()),
+            "torch_cpu": torch.get_rng_state(),
+        }
+        if self.device.type == "cuda":
+            rng["torch_cuda"] = torch.cuda.get_rng_state(self.device)
+        return {
+            "format": CHECKPOINT_FORMAT,
+            "obs_dim": self.obs_dim,
+            "act_dim": self.act_dim,
+            "seed": self.seed,
+            "config": dataclasses.asdict(self.cfg),
+            "actor": self.actor.state_dict(),
+            "q": self.q.state_dict(),
+            "v": self.v.state_dict(),
+            "v_target": self.v_target.state_dict(),
+            "log_alpha": self.log_alpha.detach().clone(),
+            "optimizer": self.optimizer.state_dict(),
+            "total_steps": self.total_steps,
+            "updates": self.updates,
+            "rng": rng,
+            "buffer": self.buffer.state_dict() if include_buffer else None,
+        }
+
+    def load_state_dict(self, sd: dict) -> None:
+        """Restore a ``state_dict``; ``CheckpointError`` if it is malformed or does not match this
+        agent (dimensions, widths). Everything is checked before anything is changed."""
+        _check_compatible(self, sd)
+        try:
+            self.actor.load_state_dict(sd["actor"])
+            self.q.load_state_dict(sd["q"])
+            self.v.load_state_dict(sd["v"])
+            self.v_target.load_state_dict(sd["v_target"])
+            with torch.no_grad():
+                self.log_alpha.copy_(sd["log_alpha"])
+            self.optimizer.load_state_dict(sd["optimizer"])
+            self.total_steps, self.updates = int(sd["total_steps"]), int(sd["updates"])
+            rng = sd["rng"]
+            if rng["device_type"] == self.device.type:  # a generator state is device-specific
+                self.gen.set_state(rng["agent_torch"])
+            self.np_rng.bit_generator.state = json.loads(rng["agent_numpy"])
+            random.setstate(_python_state_from_plain(rng["python"]))
+            torch.set_rng_state(rng["torch_cpu"])
+            if self.device.type == "cuda" and "torch_cuda" in rng:
+                torch.cuda.set_rng_state(rng["torch_cuda"], self.device)
+            if sd["buffer"] is not None:
+                self.buffer.load_state_dict(sd["buffer"])
+        except CheckpointError:
+            raise
+        except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+            raise CheckpointError(f"checkpoint does not match the agent: {_one_line(exc)}") from None
+
+    def save(self, path: str | os.PathLike, include_buffer: bool = True) -> None:
+        """Write the state atomically: a temporary file in the same folder, then ``os.replace``."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                torch.save(self.state_dict(include_buffer), f)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    def load(self, path: str | os.PathLike) -> None:
+        """Restore this agent from a checkpoint file (``CheckpointError`` if unusable)."""
+        self.load_state_dict(read_checkpoint(path))
+
+    @classmethod
+    def from_checkpoint(cls, path: str | os.PathLike, device: str | None = None) -> LSAC:
+        """A new agent built from the dimensions and config stored in a checkpoint, then loaded."""
+        sd = read_checkpoint(path)
+        try:
+            cfg = LSACConfig(**{**sd["config"], **({} if device is None else {"device": device})})
+            agent = cls(int(sd["obs_dim"]), int(sd["act_dim"]), cfg, int(sd["seed"]))
+        except (KeyError, TypeError) as exc:
+            raise CheckpointError(f"checkpoint {path} has no usable agent config: {_one_line(exc)}") from None
+        agent.load_state_dict(sd)
+        return agent
+
+
+def read_checkpoint(path: str | os.PathLike) -> dict:
+    """``torch.load(weights_only=True)`` of an agent checkpoint onto the CPU (``load_state_dict``
+    copies into the agent's device); ``CheckpointError`` if the file is missing, unreadable, or
+    not an lsacpid agent checkpoint."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint not found: {path}")
+    try:
+        sd = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for a damaged file (pickle, zip, runtime)
+        raise CheckpointError(f"checkpoint {path} is corrupt or unreadable: {_one_line(exc)}") from None
+    if not isinstance(sd, dict) or sd.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path} is not an lsacpid agent checkpoint (format {CHECKPOINT_FORMAT})")
+    return sd
+
+
+def _check_compatible(agent: LSAC, sd: dict) -> None:
+    """Raise ``CheckpointError`` unless ``sd`` has this agent's dimensions and network shapes."""
+    if sd.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"not an lsacpid agent checkpoint (format {CHECKPOINT_FORMAT})")
+    for key, mine in (("obs_dim", agent.obs_dim), ("act_dim", agent.act_dim)):
+        if sd.get(key) != mine:
+            raise CheckpointError(f"checkpoint has {key}={sd.get(key)}, the agent has {mine}")
+    cfg = sd.get("config") or {}
+    for key in _ARCH_FIELDS:
+        if cfg.get(key) != getattr(agent.cfg, key):
+            raise CheckpointError(f"checkpoint has agent.{key}={cfg.get(key)}, the agent has {getattr(agent.cfg, key)}")
+    for name in ("actor", "q", "v", "v_target"):
+        module, theirs = getattr(agent, name), sd.get(name)
+        if not isinstance(theirs, dict):
+            raise CheckpointError(f"checkpoint lacks the {name} network")
+        for key, tensor in module.state_dict().items():
+            other = theirs.get(key)
+            if not isinstance(other, torch.Tensor) or other.shape != tensor.shape:
+                raise CheckpointError(f"checkpoint {name}.{key} is missing or has the wrong shape")
+
+
+def _fast_adam_flags(device: torch.device) -> dict:
+    """The fused Adam kernel (one kernel for all parameters) where this torch has it."""
+    try:
+        torch.optim.Adam([torch.zeros(1, device=device, requires_grad=True)], fused=True)
+        return {"fused": True}
+    except (RuntimeError, TypeError):
+        return {"foreach": True}
+
+
+def _python_state_to_plain(state: tuple) -> dict:
+    """Python's Mersenne-Twister state with its 625 words as an int64 tensor."""
+    version, internal, gauss = state
+    return {"version": version, "internal": torch.tensor(internal, dtype=torch.int64), "gauss": gauss}
+
+
+def _python_state_from_plain(state: dict) -> tuple:
+    return (state["version"], tuple(state["internal"].tolist()), state["gauss"])
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}"[:300]
