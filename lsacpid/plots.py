@@ -1,0 +1,289 @@
+"""The paper's training figures from ``metrics.csv`` files (matplotlib, Agg; PNG and PDF).
+
+- Per run (``RUN_DIR/plots/``): ``reward``, ``tracking_error``, ``success_rate``; raw values
+  as a light line, smoothed as a dark one, as in the paper's Figs. 8-10.
+- Several runs: ``comparison`` (reward / error / success rate of each run on shared axes,
+  labelled by run name, algorithm and λ from each run's ``config.yaml``): the paper's Fig. 6.
+- A sweep folder: ``lambda_sensitivity`` (reward / error / success-rate curves per swept value,
+  mean over seeds with the min-max seed spread shaded; Fig. 7) and ``lambda_convergence``
+  (convergence episode and steps per lap per swept value, mean with 95 % CI over seeds).
+
+Choices where the paper is silent:
+- "Reward" is the mean per-step unshaped reward of an episode, ``return_raw / steps`` (the
+  paper's average reward R̄): it does not grow with episode length, and unlike the shaped
+  return it is comparable across λ.
+- "Error" is the episode's mean |e_m| (normalised image units).
+- "Success rate" is the rolling rate over the last 100 episodes; the convergence episode
+  (``metrics.convergence_episode``) is marked with a dotted vertical line.
+- Smoothing is a trailing moving average over ``smooth`` episodes (default: 1/20 of the run,
+  between 1 and 50).
+- Plot files are derived output: rerunning ``plot`` replaces them.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from lsacpid.errors import LsacpidError
+from lsacpid.metrics import (
+    SUCCESS_WINDOW,
+    convergence_episode,
+    mean_ci,
+    moving_average,
+    read_metrics_csv,
+    rolling_success_rate,
+)
+from lsacpid.sweep import DONE_FILE, LAMBDA_KEY, SEED_KEY, SWEEP_FILE, read_sweep_file, resolved_lambda, trial_stats
+
+FORMATS = ("png", "pdf")
+
+#: (file stem, axis label) of the three per-episode curves.
+CURVES = (
+    ("reward", "mean reward per step"),
+    ("tracking_error", "mean |e_m|"),
+    ("success_rate", f"success rate (last {SUCCESS_WINDOW})"),
+)
+
+
+@dataclass
+class RunCurves:
+    """The three per-episode curves of one run, and its label."""
+
+    name: str
+    label: str
+    episode: np.ndarray
+    reward: np.ndarray
+    tracking_error: np.ndarray
+    success_rate: np.ndarray
+    convergence: int | None
+
+
+def run_label(run_dir: Path) -> str:
+    """``name (LSAC-PID, λ=1)``; λ = 0 is SAC-PID; just the name without a readable config."""
+    lam = resolved_lambda(run_dir)
+    if math.isnan(lam):
+        return run_dir.name
+    algo = "SAC-PID" if lam == 0 else "LSAC-PID"
+    return f"{run_dir.name} ({algo}, λ={lam:g})"
+
+
+def load_run(run_dir: str | Path) -> RunCurves:
+    """Read a run folder's ``metrics.csv`` into curves; a folder without one is an error."""
+    run_dir = Path(run_dir)
+    if not (run_dir / "metrics.csv").is_file():
+        raise LsacpidError(f"{run_dir}: no metrics.csv (not a run folder)")
+    m = read_metrics_csv(run_dir / "metrics.csv")
+    if len(m["episode"]) == 0:
+        raise LsacpidError(f"{run_dir}/metrics.csv has no episodes yet")
+    for col in ("return_raw", "steps", "mean_abs_em"):
+        if col not in m:
+            raise LsacpidError(f"{run_dir}/metrics.csv: missing column {col}")
+    success = m["success"] > 0.5
+    with np.errstate(invalid="ignore", divide="ignore"):
+        reward = np.where(m["steps"] > 0, m["return_raw"] / m["steps"], np.nan)
+    return RunCurves(
+        name=run_dir.name,
+        label=run_label(run_dir),
+        episode=m["episode"],
+        reward=reward,
+        tracking_error=m["mean_abs_em"],
+        success_rate=rolling_success_rate(success),
+        convergence=convergence_episode(success),
+    )
+
+
+def default_smooth(n_episodes: int) -> int:
+    """Moving-average window: 1/20 of the run, between 1 and 50 episodes."""
+    return int(np.clip(n_episodes // 20, 1, 50))
+
+
+def _save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [out_dir / f"{stem}.{fmt}" for fmt in FORMATS]
+    for p in paths:
+        fig.savefig(p, dpi=150, bbox_inches="tight")
+    return paths
+
+
+def _curve(ax: Axes, x: np.ndarray, y: np.ndarray, smooth: int, color, label: str | None, raw: bool) -> None:
+    """Raw as a light line, smoothed as a dark one (success rate: the rolling rate only)."""
+    if raw:
+        ax.plot(x, y, color=color, alpha=0.25, linewidth=0.8)
+        y = moving_average(y, smooth)
+    ax.plot(x, y, color=color, linewidth=1.6, label=label)
+
+
+def _mark_convergence(ax: Axes, run: RunCurves, color) -> None:
+    if run.convergence is not None and run.convergence <= len(run.episode):
+        ax.axvline(run.episode[run.convergence - 1], color=color, linestyle=":", linewidth=1)
+
+
+def _draw(ax: Axes, run: RunCurves, stem: str, smooth: int, color, label: str | None) -> None:
+    y = getattr(run, stem)
+    _curve(ax, run.episode, y, smooth, color, label, raw=stem != "success_rate")
+    if stem == "success_rate":
+        ax.set_ylim(-0.02, 1.02)
+        _mark_convergence(ax, run, color)
+
+
+def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, smooth: int | None = None) -> list[Path]:
+    """The three training curves of one run into ``out_dir`` (default ``RUN_DIR/plots``)."""
+    run = load_run(run_dir)
+    out = Path(out_dir) if out_dir is not None else Path(run_dir) / "plots"
+    smooth = smooth or default_smooth(len(run.episode))
+    written = []
+    for stem, ylabel in CURVES:
+        fig = Figure(figsize=(5, 3.2))
+        ax = fig.subplots()
+        _draw(ax, run, stem, smooth, "C0", None)
+        ax.set(xlabel="episode", ylabel=ylabel, title=run.label)
+        ax.grid(alpha=0.3)
+        written += _save(fig, out, stem)
+    return written
+
+
+def plot_comparison(run_dirs: Sequence[str | Path], out_dir: str | Path, smooth: int | None = None) -> list[Path]:
+    """Reward, error and success rate of several runs on shared axes (LSAC vs SAC)."""
+    runs = [load_run(d) for d in run_dirs]
+    smooth = smooth or default_smooth(max(len(r.episode) for r in runs))
+    fig = Figure(figsize=(15, 3.8))
+    axes = fig.subplots(1, 3)
+    for i, run in enumerate(runs):
+        for ax, (stem, _) in zip(axes, CURVES):
+            _draw(ax, run, stem, smooth, f"C{i % 10}", run.label)
+    for ax, (letter, (_, ylabel)) in zip(axes, zip("abc", CURVES)):
+        ax.set(xlabel="episode", ylabel=ylabel, title=f"({letter}) {ylabel}")
+        ax.grid(alpha=0.3)
+    axes[2].legend(fontsize=8, loc="lower right")
+    return _save(fig, Path(out_dir), "comparison")
+
+
+# ---------------------------------------------------------------- sweeps
+
+
+def is_sweep_dir(path: str | Path) -> bool:
+    return (Path(path) / SWEEP_FILE).is_file()
+
+
+def _sweep_groups(sweep_dir: Path) -> dict[str, list[Path]]:
+    """Finished trial folders grouped by their swept values other than the seed."""
+    groups: dict[str, list[Path]] = {}
+    for tid, entry in read_sweep_file(sweep_dir).items():
+        run_dir = sweep_dir / tid
+        if not (run_dir / DONE_FILE).is_file():
+            continue
+        swept = {k: v for k, v in (entry.get("swept") or {}).items() if k != SEED_KEY}
+        label = ", ".join(f"{'λ' if k == LAMBDA_KEY else k}={v}" for k, v in swept.items()) or "all"
+        groups.setdefault(label, []).append(run_dir)
+    if not groups:
+        raise LsacpidError(f"{sweep_dir}: no finished trials to plot")
+    return groups
+
+
+def _stack(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """Stack curves of unequal length into a NaN-padded (seeds, episodes) array."""
+    out = np.full((len(arrays), max(len(a) for a in arrays)), np.nan)
+    for i, a in enumerate(arrays):
+        out[i, : len(a)] = a
+    return out
+
+
+def _seed_stats(curves: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, min and max over seeds per episode, ignoring NaN (padding, missing values)."""
+    stack = _stack(curves)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns stay NaN
+        return np.nanmean(stack, 0), np.nanmin(stack, 0), np.nanmax(stack, 0)
+
+
+def _per_group_points(ax: Axes, labels: Sequence[str], values: Sequence[Sequence[float]], title: str) -> None:
+    """Each seed as a grey dot, the mean with its 95 % CI as an error bar, one column per group."""
+    for i, vals in enumerate(values):
+        ax.scatter(np.full(len(vals), i), vals, color="0.6", s=12, zorder=2)
+        ci = mean_ci(np.asarray(vals, dtype=float))
+        if ci.n:
+            err = None if math.isnan(ci.half_width) else [[ci.mean - ci.low], [ci.high - ci.mean]]
+            ax.errorbar([i], [ci.mean], yerr=err, fmt="o", color=f"C{i % 10}", capsize=4, zorder=3)
+    ax.set_xticks(range(len(labels)), labels, rotation=20, ha="right")
+    ax.set(title=f"{title}\n(mean, 95 % CI over seeds)", ylabel=title)
+    ax.grid(alpha=0.3)
+
+
+def plot_sweep(sweep_dir: str | Path, out_dir: str | Path | None = None, smooth: int | None = None) -> list[Path]:
+    """λ-sensitivity figures of a sweep folder into ``out_dir`` (default ``SWEEP_DIR/plots``)."""
+    sweep_dir = Path(sweep_dir)
+    out = Path(out_dir) if out_dir is not None else sweep_dir / "plots"
+    dirs = _sweep_groups(sweep_dir)
+    groups = {label: [load_run(d) for d in ds] for label, ds in dirs.items()}
+    smooth = smooth or default_smooth(max(len(r.episode) for runs in groups.values() for r in runs))
+
+    fig = Figure(figsize=(15, 3.8))
+    axes = fig.subplots(1, 3)
+    for i, (label, runs) in enumerate(groups.items()):
+        for ax, (stem, _) in zip(axes, CURVES):
+            curves = [getattr(r, stem) for r in runs]
+            if stem != "success_rate":
+                curves = [moving_average(c, smooth) for c in curves]
+            mean, lo, hi = _seed_stats(curves)
+            x = np.arange(1, len(mean) + 1)
+            ax.fill_between(x, lo, hi, color=f"C{i % 10}", alpha=0.2, linewidth=0)
+            ax.plot(x, mean, color=f"C{i % 10}", linewidth=1.6, label=f"{label} (n={len(runs)})")
+    for ax, (letter, (_, ylabel)) in zip(axes, zip("abc", CURVES)):
+        ax.set(xlabel="episode", ylabel=ylabel, title=f"({letter}) {ylabel}")
+        ax.grid(alpha=0.3)
+    axes[2].set_ylim(-0.02, 1.02)
+    axes[2].legend(fontsize=8, loc="lower right")
+    written = _save(fig, out, "lambda_sensitivity")
+
+    stats = {label: [trial_stats(d) for d in ds] for label, ds in dirs.items()}
+    fig = Figure(figsize=(10, 3.8))
+    axes = fig.subplots(1, 2)
+    for ax, (key, title) in zip(
+        axes, (("convergence_episode", "convergence episode"), ("steps_per_lap", "steps per lap"))
+    ):
+        _per_group_points(ax, list(stats), [[s[key] for s in ss] for ss in stats.values()], title)
+    written += _save(fig, out, "lambda_convergence")
+    return written
+
+
+# ---------------------------------------------------------------- entry point
+
+
+def plot_paths(paths: Sequence[str | Path], out_dir: str | Path | None = None, smooth: int | None = None) -> list[Path]:
+    """``lsacpid plot``: per-run figures for each run folder, a comparison when several runs
+    are given (into ``out_dir``, default ``plots/``), and the λ figures for each sweep folder.
+
+    Every path is checked before anything is drawn: one that is neither a run folder
+    (``metrics.csv``) nor a sweep folder (``sweep.yaml``) is an error.
+    """
+    if not paths:
+        raise LsacpidError("give at least one run folder or sweep folder")
+    if smooth is not None and smooth < 1:
+        raise LsacpidError(f"--smooth must be >= 1, got {smooth}")
+    sweeps, runs = [], []
+    for p in map(Path, paths):
+        if is_sweep_dir(p):
+            sweeps.append(p)
+        elif (p / "metrics.csv").is_file():
+            runs.append(p)
+        elif p.exists():
+            raise LsacpidError(f"{p}: not a run folder (no metrics.csv) nor a sweep folder (no sweep.yaml)")
+        else:
+            raise LsacpidError(f"no such folder: {p}")
+    out = Path(out_dir) if out_dir is not None else None
+    written: list[Path] = []
+    for run in runs:
+        written += plot_run(run, out / run.name if out and len(runs) > 1 else out, smooth)
+    if len(runs) > 1:
+        written += plot_comparison(runs, out or Path("plots"), smooth)
+    for sweep in sweeps:
+        written += plot_sweep(sweep, out / sweep.name if out and len(sweeps) > 1 else out, smooth)
+    return written

@@ -1,0 +1,587 @@
+"""Fan-out of configs x seeds (``lsacpid sweep-lambda``): expand Hydra sweep overrides into
+trials, run each trial as one ``runner.train`` in its own run folder, on a local process pool
+or as Ray tasks, and aggregate per swept value.
+
+Sweep folder layout (``runs/sweeps/<name>/``)::
+
+    sweep.yaml          trial id -> overrides and swept values (every trial ever run here)
+    <trial-id>/         the trial's run folder (config.yaml, metrics.csv, checkpoints/ ...)
+    <trial-id>/DONE.json    completion marker + the trial's summary, written atomically
+    <trial-id>/ERROR.txt    first line: the error message; then the traceback
+    trials.csv          one row per trial (status, error, convergence episode, ...)
+    aggregate.csv       per swept value: mean and 95 % CI over seeds
+
+Choices:
+- Trial ids name the swept keys and the seed (``algo.lam=0.35__seed=1``), so a folder says
+  what it holds; ids are stable, which is what lets a rerun skip finished trials.
+- Seeds are ``0 .. K-1`` (``--seeds K``); ``seed`` may not be given as an override.
+- All trial configs are composed in the driver before anything starts, so a bad key or value
+  is one error up front; only run-time failures become failed trials.
+- A rerun skips trials with ``DONE.json``; it resumes a trial interrupted mid-run (run folder
+  with ``config.yaml`` but no marker) with ``train(..., resume=True)``; a trial that failed is
+  retried from scratch after its folder is renamed to ``<trial-id>.failed-N`` (kept, never
+  deleted).
+- Per-trial numbers: convergence episode (``metrics.convergence_episode``, window 100), the
+  final rolling success rate, and steps per lap = mean steps of the successful episodes among
+  the last 100 (the trained policy's lap length, not the early flailing).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import os
+import re
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from lsacpid.errors import ConfigError, LsacpidError
+from lsacpid.metrics import (
+    SUCCESS_WINDOW,
+    convergence_episode,
+    final_success_rate,
+    mean_ci,
+    read_metrics_csv,
+    steps_per_lap,
+)
+
+SWEEP_FILE = "sweep.yaml"
+DONE_FILE = "DONE.json"
+ERROR_FILE = "ERROR.txt"
+TRIALS_CSV = "trials.csv"
+AGGREGATE_CSV = "aggregate.csv"
+SEED_KEY = "seed"
+#: Dotted key of λ in the resolved config; reported in the tables even when not swept.
+LAMBDA_KEY = "algo.lam"
+BACKENDS = ("local", "ray")
+
+#: Per-trial numbers aggregated over seeds (mean and 95 % CI each).
+TRIAL_STATS = ("convergence_episode", "final_success_rate", "steps_per_lap")
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One training run of a sweep: the overrides to compose and the run folder."""
+
+    trial_id: str
+    overrides: tuple[str, ...]
+    swept: tuple[tuple[str, str], ...]  # (key, value) of each swept key, seed last
+    run_dir: str
+    config_dir: str | None = None
+
+
+@dataclass
+class SweepReport:
+    """What a sweep invocation did: every trial's result, and which ran now vs. skipped."""
+
+    sweep_dir: Path
+    results: list[dict[str, Any]]
+    ran: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        return [r for r in self.results if r["status"] != "done"]
+
+
+# ---------------------------------------------------------------- expanding overrides
+
+
+def parse_overrides(overrides: Sequence[str]) -> tuple[list[str], list[tuple[str, list[str]]]]:
+    """Split Hydra overrides into fixed ones (kept verbatim) and swept ones (key, values).
+
+    Uses Hydra's own override grammar, so ``a=1,2``, ``a=range(0,3)`` and ``a=choice(x,y)``
+    sweep; an interval sweep cannot be enumerated and is refused, as are duplicate keys.
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(list(overrides))
+    except HydraException as exc:
+        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
+    fixed: list[str] = []
+    swept: list[tuple[str, list[str]]] = []
+    seen: set[str] = set()
+    for ov in parsed:
+        key = ov.key_or_group
+        if key in seen:
+            raise ConfigError(f"override {key!r} given twice")
+        seen.add(key)
+        if key == SEED_KEY:
+            raise ConfigError("seed is set by --seeds (seeds 0..K-1); drop the seed override")
+        if not ov.is_sweep_override():
+            fixed.append(ov.input_line)
+            continue
+        try:
+            values = list(ov.sweep_string_iterator())
+        except HydraException:
+            raise ConfigError(f"override {key!r}: only list, range and choice sweeps can be enumerated") from None
+        if not values:
+            raise ConfigError(f"override {key!r} sweeps over no values")
+        swept.append((ov.get_key_element(), values))
+    return fixed, swept
+
+
+def trial_id(pairs: Sequence[tuple[str, str]]) -> str:
+    """A folder-safe, readable id from (key, value) pairs: ``algo.lam=0.35__seed=1``."""
+    text = "__".join(f"{k.lstrip('+~')}={v}" for k, v in pairs)
+    return re.sub(r"[^A-Za-z0-9._=+-]", "_", text)[:200]
+
+
+def expand_trials(
+    overrides: Sequence[str], seeds: int, sweep_dir: str | Path, config_dir: str | None = None
+) -> list[Trial]:
+    """The cartesian product of the swept values, times seeds ``0..seeds-1``."""
+    if seeds < 1:
+        raise ConfigError(f"--seeds must be >= 1, got {seeds}")
+    fixed, swept = parse_overrides(overrides)
+    keys = [k for k, _ in swept]
+    trials = []
+    for combo in itertools.product(*(vals for _, vals in swept)):
+        for seed in range(seeds):
+            pairs = (*zip(keys, combo), (SEED_KEY, str(seed)))
+            tid = trial_id(pairs)
+            trials.append(
+                Trial(
+                    trial_id=tid,
+                    overrides=(*fixed, *(f"{k}={v}" for k, v in pairs)),
+                    swept=tuple(pairs),
+                    run_dir=str(Path(sweep_dir).resolve() / tid),
+                    config_dir=config_dir,
+                )
+            )
+    if len({t.trial_id for t in trials}) != len(trials):
+        raise ConfigError("swept values collide after making folder names; use distinct values")
+    return trials
+
+
+def default_sweep_name(overrides: Sequence[str], seeds: int) -> str:
+    """A stable name for a sweep given no ``--name``: rerunning the same command reuses it."""
+    import hashlib
+
+    digest = hashlib.sha1(json.dumps([list(overrides), seeds]).encode()).hexdigest()[:8]
+    return f"sweep-{digest}"
+
+
+# ---------------------------------------------------------------- one trial (worker side)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file and ``os.replace`` (never half-written)."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with tmp.open("w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _lookup(tree: Any, dotted: str) -> Any:
+    """``tree['a']['b']`` for ``'a.b'``; None where missing."""
+    for part in dotted.split("."):
+        if not isinstance(tree, dict) or part not in tree:
+            return None
+        tree = tree[part]
+    return tree
+
+
+def trial_stats(run_dir: str | Path, window: int = SUCCESS_WINDOW) -> dict[str, Any]:
+    """Convergence episode, final success rate, steps per lap and episode count of a run."""
+    m = read_metrics_csv(Path(run_dir) / "metrics.csv")
+    success = m["success"] > 0.5
+    tail = slice(max(0, len(success) - window), None)
+    conv = convergence_episode(success, window)
+    return {
+        "episodes": int(len(success)),
+        "convergence_episode": math.nan if conv is None else conv,
+        "final_success_rate": final_success_rate(success, window),
+        "steps_per_lap": steps_per_lap(success[tail], m["steps"][tail]) if "steps" in m else math.nan,
+        "wall_s": float(m["wall_s"][-1]) if "wall_s" in m and len(success) else math.nan,
+    }
+
+
+def resolved_lambda(run_dir: str | Path) -> float:
+    """λ from the run's resolved ``config.yaml`` (NaN if absent)."""
+    try:
+        value = _lookup(yaml.safe_load((Path(run_dir) / "config.yaml").read_text()), LAMBDA_KEY)
+        return float(value)
+    except (OSError, TypeError, ValueError, yaml.YAMLError):
+        return math.nan
+
+
+def _base_result(trial: Trial) -> dict[str, Any]:
+    return {
+        "trial_id": trial.trial_id,
+        "swept": dict(trial.swept),
+        "overrides": list(trial.overrides),
+        "run_dir": trial.run_dir,
+    }
+
+
+def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
+    """Train one trial and leave a marker: ``DONE.json`` on success, ``ERROR.txt`` on failure.
+
+    Runs in a worker (process pool or Ray task): one torch thread, no progress bar. Never
+    raises for a failing run; the failure is returned as ``status='failed'`` with the message.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    from lsacpid import runner
+    from lsacpid.config import compose
+
+    run_dir = Path(trial.run_dir)
+    result = _base_result(trial)
+    try:
+        cfg = compose(list(trial.overrides), trial.config_dir)
+        runner.train(cfg, run_dir, resume=resume, progress=False)
+        result.update(trial_stats(run_dir))
+        result.update(status="done", error="", lam=resolved_lambda(run_dir))
+        _atomic_write(run_dir / DONE_FILE, json.dumps(result, indent=2))
+    except Exception as exc:  # a failing trial is recorded; the sweep goes on
+        message = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        result.update(status="failed", error=message, lam=resolved_lambda(run_dir))
+        run_dir.mkdir(parents=True, exist_ok=True)
+        _atomic_write(run_dir / ERROR_FILE, message + "\n\n" + traceback.format_exc())
+    return result
+
+
+def _init_worker() -> None:
+    """Process-pool initializer: one torch thread per worker (the pool is the parallelism)."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+# ---------------------------------------------------------------- driver side
+
+
+def _failed_result(trial: Trial, message: str) -> dict[str, Any]:
+    """Result of a trial whose worker died (no marker could be written by the worker)."""
+    result = _base_result(trial)
+    result.update(status="failed", error=message, lam=math.nan)
+    run_dir = Path(trial.run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _atomic_write(run_dir / ERROR_FILE, message + "\n")
+    return result
+
+
+def _aside(run_dir: Path) -> Path:
+    """Rename a failed trial's folder to ``<id>.failed-N`` (first free N) and return it."""
+    for n in itertools.count(1):
+        target = run_dir.with_name(f"{run_dir.name}.failed-{n}")
+        if not target.exists():
+            run_dir.rename(target)
+            return target
+    raise AssertionError("unreachable")
+
+
+def read_sweep_file(sweep_dir: str | Path) -> dict[str, dict[str, Any]]:
+    """``sweep.yaml`` as trial id -> {"overrides": [...], "swept": {key: value}} ({} if absent)."""
+    path = Path(sweep_dir) / SWEEP_FILE
+    if not path.exists():
+        return {}
+    try:
+        trials = (yaml.safe_load(path.read_text()) or {}).get("trials", {})
+    except (yaml.YAMLError, AttributeError) as exc:
+        raise ConfigError(f"{path}: not a sweep file ({str(exc).splitlines()[0]})") from None
+    if not isinstance(trials, dict):
+        raise ConfigError(f"{path}: 'trials' is not a mapping")
+    return trials
+
+
+def _record_trials(sweep_dir: Path, trials: Sequence[Trial]) -> None:
+    """Add the trials to ``sweep.yaml``; an existing id with other overrides is an error."""
+    known = read_sweep_file(sweep_dir)
+    for t in trials:
+        old = known.get(t.trial_id)
+        if old is not None and list(old.get("overrides", [])) != list(t.overrides):
+            raise ConfigError(
+                f"{sweep_dir}: trial {t.trial_id} was run with overrides {old.get('overrides')}, "
+                "not these; choose another --name"
+            )
+        known[t.trial_id] = {"overrides": list(t.overrides), "swept": dict(t.swept)}
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    _atomic_write(sweep_dir / SWEEP_FILE, yaml.safe_dump({"trials": known}, sort_keys=False))
+
+
+def _validate(trials: Sequence[Trial]) -> None:
+    """Compose every trial's config up front: bad input fails the sweep before it starts."""
+    from lsacpid.config import compose
+
+    for t in trials:
+        compose(list(t.overrides), t.config_dir)
+
+
+def _load_done(trial: Trial) -> dict[str, Any] | None:
+    path = Path(trial.run_dir) / DONE_FILE
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return None  # cannot happen with atomic writes; treat as unfinished
+
+
+def _plan(trial: Trial) -> bool | None:
+    """None: finished (skip). Otherwise the ``resume`` flag for ``run_trial``."""
+    run_dir = Path(trial.run_dir)
+    if (run_dir / DONE_FILE).is_file():
+        return None
+    if (run_dir / ERROR_FILE).is_file():
+        _aside(run_dir)
+        return False
+    return (run_dir / "config.yaml").is_file()
+
+
+Submit = Callable[[Sequence[tuple[Trial, bool]], int], Iterator[dict[str, Any]]]
+
+
+def _run_local(jobs: Sequence[tuple[Trial, bool]], workers: int) -> Iterator[dict[str, Any]]:
+    """Run the jobs on a spawn-context process pool; yield results as they complete."""
+    ctx = get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as pool:
+        futures = {pool.submit(run_trial, t, resume): t for t, resume in jobs}
+        try:
+            for fut in as_completed(futures):
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    yield _failed_result(futures[fut], "worker process died (crash or out of memory)")
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
+
+
+def _import_ray():
+    try:
+        import ray
+    except ImportError:
+        raise LsacpidError('the ray backend needs Ray: pip install "lsacpid[ray]"') from None
+    return ray
+
+
+def _run_ray(
+    jobs: Sequence[tuple[Trial, bool]], workers: int, address: str | None
+) -> Iterator[dict[str, Any]]:
+    """Run the jobs as Ray tasks (``num_cpus=1`` each); yield results as they complete.
+
+    ``address`` None or ``"local"`` starts a local instance with ``workers`` CPUs; anything
+    else (``"auto"``, ``"ray://host:10001"``, ``"host:6379"``) connects to that cluster, whose
+    size then sets the parallelism. On a multi-node cluster the sweep folder must be on a
+    filesystem every node sees, and lsacpid must be installed on every node.
+    """
+    ray = _import_ray()
+    local = address in (None, "", "local")
+    try:
+        if local:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, ValueError, RuntimeError) as exc:
+        raise LsacpidError(f"cannot start/connect Ray at {address or 'local'}: {exc}") from None
+    try:
+        task = ray.remote(num_cpus=1)(run_trial)
+        refs = {task.remote(t, resume): t for t, resume in jobs}
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            ref = ready[0]
+            try:
+                yield ray.get(ref)
+            except Exception as exc:  # the task's worker died; run_trial itself never raises
+                yield _failed_result(refs[ref], f"Ray task failed: {type(exc).__name__}")
+    finally:
+        ray.shutdown()
+
+
+def run_sweep(
+    overrides: Sequence[str],
+    seeds: int,
+    sweep_dir: str | Path,
+    *,
+    workers: int = 1,
+    config_dir: str | None = None,
+    backend: str = "local",
+    address: str | None = None,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+) -> SweepReport:
+    """Run (or continue) a sweep and write ``trials.csv`` and ``aggregate.csv``.
+
+    ``on_start(n_to_run, n_skipped)`` and ``on_result(result)`` let the CLI draw progress.
+    """
+    if backend not in BACKENDS:
+        raise ConfigError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    if backend == "ray":
+        _import_ray()  # fail before any work if Ray is missing
+    sweep_dir = Path(sweep_dir)
+    if sweep_dir.exists() and not sweep_dir.is_dir():
+        raise ConfigError(f"sweep folder {sweep_dir} is a file")
+    trials = expand_trials(overrides, seeds, sweep_dir, config_dir)
+    _validate(trials)
+    _record_trials(sweep_dir, trials)
+
+    report = SweepReport(sweep_dir=sweep_dir, results=[])
+    jobs = []
+    for t in trials:
+        resume = _plan(t)
+        done = _load_done(t) if resume is None else None
+        if done is not None:
+            report.results.append(done)
+            report.skipped.append(t.trial_id)
+        else:
+            jobs.append((t, bool(resume)))
+    if on_start:
+        on_start(len(jobs), len(report.skipped))
+    if jobs:
+        stream = (
+            _run_local(jobs, min(workers, len(jobs)))
+            if backend == "local"
+            else _run_ray(jobs, min(workers, len(jobs)), address)
+        )
+        for result in stream:
+            report.results.append(result)
+            report.ran.append(result["trial_id"])
+            if on_result:
+                on_result(result)
+    order = {t.trial_id: i for i, t in enumerate(trials)}
+    report.results.sort(key=lambda r: order[r["trial_id"]])
+    write_tables(sweep_dir, report.results)
+    return report
+
+
+# ---------------------------------------------------------------- tables
+
+
+def _group_keys(results: Sequence[dict[str, Any]]) -> list[str]:
+    """Swept keys other than the seed, in sweep order."""
+    keys: list[str] = []
+    for r in results:
+        for k in r["swept"]:
+            if k != SEED_KEY and k not in keys:
+                keys.append(k)
+    return keys
+
+
+def aggregate(results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per combination of swept values: counts, mean and 95 % CI of each trial stat.
+
+    Failed trials count in ``n_failed`` (their messages in ``errors``) and are left out of the
+    statistics; runs that never converged count in ``n_trials - n_converged`` (the convergence
+    statistics are over converged runs only).
+    """
+    keys = _group_keys(results)
+    groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
+    for r in results:
+        groups.setdefault(tuple(str(r["swept"].get(k, "")) for k in keys), []).append(r)
+    rows = []
+    for values, members in groups.items():
+        ok = [r for r in members if r["status"] == "done"]
+        lams = [r.get("lam", math.nan) for r in members if not math.isnan(r.get("lam", math.nan))]
+        row: dict[str, Any] = dict(zip(keys, values))
+        row["lam"] = lams[0] if lams else math.nan
+        row["n_trials"] = len(members)
+        row["n_failed"] = len(members) - len(ok)
+        row["n_converged"] = sum(not math.isnan(r["convergence_episode"]) for r in ok)
+        for stat in TRIAL_STATS:
+            ci = mean_ci(np.array([r[stat] for r in ok], dtype=float))
+            row[f"{stat}_mean"] = ci.mean
+            row[f"{stat}_ci_low"] = ci.low
+            row[f"{stat}_ci_high"] = ci.high
+        row["errors"] = " | ".join(f"{r['trial_id']}: {r['error']}" for r in members if r["status"] != "done")
+        rows.append(row)
+    return rows
+
+
+def _write_csv(path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> None:
+    import io
+
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _fmt(row.get(k, "")) for k in columns})
+    _atomic_write(path, buf.getvalue())
+
+
+def _fmt(value: Any) -> Any:
+    if isinstance(value, float):
+        return "" if math.isnan(value) else f"{value:.6g}"
+    return value
+
+
+def write_tables(sweep_dir: Path, results: Sequence[dict[str, Any]]) -> None:
+    """Write ``trials.csv`` (one row per trial) and ``aggregate.csv`` (one per swept value)."""
+    keys = _group_keys(results)
+    trial_rows = [
+        {**{k: r["swept"].get(k, "") for k in keys}, SEED_KEY: r["swept"].get(SEED_KEY, ""), **r}
+        for r in results
+    ]
+    trial_cols = [
+        "trial_id", *keys, SEED_KEY, "lam", "status", "episodes", *TRIAL_STATS, "wall_s", "error", "run_dir",
+    ]
+    _write_csv(sweep_dir / TRIALS_CSV, trial_rows, trial_cols)
+    agg_cols = [*keys, "lam", "n_trials", "n_failed", "n_converged"]
+    agg_cols += [f"{s}_{part}" for s in TRIAL_STATS for part in ("mean", "ci_low", "ci_high")]
+    _write_csv(sweep_dir / AGGREGATE_CSV, aggregate(results), [*agg_cols, "errors"])
+
+
+# ---------------------------------------------------------------- display
+
+
+class SweepProgress:
+    """A rich progress bar over a sweep's trials, one line per finished trial.
+
+    Use as a context manager and pass ``on_start``/``on_result`` to :func:`run_sweep`.
+    """
+
+    def __init__(self, console=None) -> None:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        self._progress = Progress(
+            TextColumn("[bold]trials"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[failed]} failed"),
+            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=console,
+        )
+        self._task = None
+        self._failed = 0
+
+    def __enter__(self) -> SweepProgress:
+        self._progress.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._progress.stop()
+
+    def on_start(self, to_run: int, skipped: int) -> None:
+        if skipped:
+            self._progress.console.print(f"skipping {skipped} finished trial(s)")
+        self._task = self._progress.add_task("trials", total=to_run, failed=0)
+
+    def on_result(self, r: dict[str, Any]) -> None:
+        from rich.markup import escape
+
+        if r["status"] == "done":
+            conv = r["convergence_episode"]
+            conv_text = "not converged" if math.isnan(conv) else f"stable from episode {conv}"
+            line = f"[green]done[/] {escape(r['trial_id'])}: {conv_text}, final success {r['final_success_rate']:.2f}"
+        else:
+            self._failed += 1
+            line = f"[red]failed[/] {escape(r['trial_id'])}: {escape(r['error'])}"
+        self._progress.console.print(line, highlight=False, markup=True)
+        self._progress.update(self._task, advance=1, failed=self._failed)
