@@ -1,0 +1,460 @@
+"""Path geometry from YAML primitives, robot-to-path ground truth, and the ground texture.
+
+A path file (``configs/paths/<name>.yaml`` or any YAML file) holds::
+
+    name: path1                        # optional; defaults to the file's stem
+    start: {x: 0.0, y: 0.0, yaw: 0.0}  # m, m, degrees (yaw 0 = +x, counter-clockwise positive)
+    segments:                          # drawn in order from the start pose; must close the loop
+      - straight: 3.0                  # length, m
+      - arc: {radius: 1.5, angle: 180} # radius m > 0; angle degrees, + = left (CCW), - = right
+    forks:                             # optional spur branches (drawn, NOT part of the centre-line)
+      - {at: 2.0, angle: 40, length: 0.5}   # leaves at arc length `at`, `angle` deg from the
+                                            # path direction (+ = to the left), straight spur
+    interference:                      # optional, drawn on the texture only
+      - {type: stain, at: 5.0, offset: 0.12, radius: 0.03}   # dark disc beside the line
+      - {type: gap, at: 7.0, length: 0.03}                    # the line is missing for `length`
+      - {type: noise, at: 9.0, offset: -0.1, radius: 0.08, count: 12, size: 0.006, seed: 1}
+
+``offset`` is lateral from the centre-line, + = left of the direction of travel; ``gray`` (0-255)
+optionally sets the darkness of a stain or noise speck (default: the line colour).
+
+Conventions: arc length ``s`` starts at 0 at the start pose and grows along the direction of
+travel; lateral deviation is positive when the robot is LEFT of the centre-line; heading error
+is robot yaw minus path direction, wrapped to [-pi, pi) (positive = robot turned left of the
+path); curvature is signed, positive for a left (CCW) bend, in 1/m.
+
+Lap completion (``LapTracker``): a lap is done when the unwrapped progress has covered the whole
+length less the goal radius, and the robot base is within the goal radius (0.3 m) of the start
+point. Progress is unwrapped step by step, so driving backwards undoes progress.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import cv2
+import numpy as np
+import yaml
+
+from lsacpid.errors import ConfigError
+
+PATHS_DIR = Path(__file__).resolve().parent.parent / "configs" / "paths"
+
+SAMPLE_SPACING = 0.01  # m between centre-line samples
+CLOSURE_TOL_M = 0.01  # allowed miss of the loop's end on its start, m
+CLOSURE_TOL_DEG = 0.5  # allowed heading mismatch at the closing point, degrees
+LOCAL_BACK, LOCAL_AHEAD = 0.5, 1.5  # m searched around prev_s by the local nearest-point query
+LOCAL_MAX_DIST = 0.5  # a local match farther than this falls back to a global search
+
+
+@dataclass
+class Fork:
+    """A straight spur leaving the centre-line at arc length ``at`` (drawn only)."""
+
+    at: float
+    angle: float  # degrees relative to the path direction, + = left
+    length: float
+
+
+@dataclass
+class Interference:
+    """A texture disturbance at arc length ``at`` (drawn only)."""
+
+    type: str  # "stain" | "gap" | "noise"
+    at: float
+    offset: float = 0.0
+    radius: float = 0.03
+    length: float = 0.03
+    count: int = 10
+    size: float = 0.006
+    seed: int = 0
+    gray: int | None = None
+
+
+@dataclass
+class Segment:
+    """One primitive, placed: start arc length, start pose, signed curvature, length."""
+
+    s0: float
+    x0: float
+    y0: float
+    h0: float  # heading at start, rad
+    curvature: float  # 1/m, + = left; 0 for a straight
+    length: float
+
+    def pose_at(self, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Points and headings at distances ``ds`` (array) from the segment start."""
+        k = self.curvature
+        h = self.h0 + k * ds
+        if k == 0.0:
+            return self.x0 + ds * math.cos(self.h0), self.y0 + ds * math.sin(self.h0), h
+        return (
+            self.x0 + (np.sin(h) - math.sin(self.h0)) / k,
+            self.y0 - (np.cos(h) - math.cos(self.h0)) / k,
+            h,
+        )
+
+
+class TrackPoint(NamedTuple):
+    """Where a robot position lies relative to the centre-line."""
+
+    s: float  # arc length of the nearest centre-line point, in [0, length)
+    lateral: float  # signed distance, + = left of the direction of travel, m
+    heading: float  # path direction at s, rad
+    distance: float  # unsigned distance to the centre-line, m
+
+
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass
+class Track:
+    """A closed path: primitives, sampled centre-line, and ground-truth queries."""
+
+    name: str
+    start_pose: tuple[float, float, float]  # x, y, yaw (rad)
+    segments: list[Segment]
+    forks: list[Fork] = field(default_factory=list)
+    interference: list[Interference] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.length = float(sum(seg.length for seg in self.segments))
+        self._seg_s0 = np.array([seg.s0 for seg in self.segments])
+        n = max(int(math.ceil(self.length / SAMPLE_SPACING)), 8)
+        self.s = np.linspace(0.0, self.length, n + 1)
+        self.centreline, self.headings = self._sample(self.s)
+        # segment i of the polyline joins sample i to sample i+1 (the last sample is the start)
+        self._a = self.centreline[:-1]
+        self._d = np.diff(self.centreline, axis=0)
+        self._dd = np.einsum("ij,ij->i", self._d, self._d)
+
+    # -- geometry along the path ---------------------------------------------------------
+    def _sample(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s = np.asarray(s, dtype=float)
+        idx = np.clip(np.searchsorted(self._seg_s0, s, side="right") - 1, 0, len(self.segments) - 1)
+        xy = np.empty((len(s), 2))
+        h = np.empty(len(s))
+        for i in np.unique(idx):
+            m = idx == i
+            seg = self.segments[i]
+            x, y, hh = seg.pose_at(s[m] - seg.s0)
+            xy[m, 0], xy[m, 1], h[m] = x, y, hh
+        return xy, h
+
+    def point_at(self, s: float) -> tuple[float, float, float]:
+        """Centre-line point and direction (x, y, heading rad) at arc length ``s`` (wrapped)."""
+        xy, h = self._sample(np.array([s % self.length]))
+        return float(xy[0, 0]), float(xy[0, 1]), float(h[0])
+
+    def curvature_at(self, s: float) -> float:
+        """Ground-truth signed curvature (1/m, + = left bend) at arc length ``s`` (wrapped)."""
+        i = int(np.searchsorted(self._seg_s0, s % self.length, side="right") - 1)
+        return self.segments[max(i, 0)].curvature
+
+    # -- robot relative to the path -------------------------------------------------------
+    def locate(self, x: float, y: float, prev_s: float | None = None) -> TrackPoint:
+        """Nearest centre-line point to (x, y). With ``prev_s`` (the last known progress) only
+        the stretch from ``prev_s - 0.5 m`` to ``prev_s + 1.5 m`` is searched, which keeps the
+        answer on the right branch where the path passes near itself and is cheap; a local
+        match farther than 0.5 m falls back to the global search."""
+        n = len(self._a)
+        if prev_s is None:
+            idx = np.arange(n)
+        else:
+            i0 = int(math.floor((prev_s % self.length - LOCAL_BACK) / self.length * n))
+            idx = np.arange(i0, i0 + int(math.ceil((LOCAL_BACK + LOCAL_AHEAD) / self.length * n)) + 1) % n
+        tp = self._nearest(x, y, idx)
+        if prev_s is not None and tp.distance > LOCAL_MAX_DIST:
+            tp = self._nearest(x, y, np.arange(n))
+        return tp
+
+    def _nearest(self, x: float, y: float, idx: np.ndarray) -> TrackPoint:
+        a, d = self._a[idx], self._d[idx]
+        px, py = x - a[:, 0], y - a[:, 1]
+        t = np.clip((px * d[:, 0] + py * d[:, 1]) / self._dd[idx], 0.0, 1.0)
+        ex, ey = px - t * d[:, 0], py - t * d[:, 1]
+        k = int(np.argmin(ex * ex + ey * ey))
+        i = int(idx[k])
+        cross = d[k, 0] * py[k] - d[k, 1] * px[k]
+        s = (self.s[i] + t[k] * (self.s[i + 1] - self.s[i])) % self.length
+        heading = math.atan2(d[k, 1], d[k, 0])
+        dist = math.hypot(ex[k], ey[k])
+        return TrackPoint(float(s), math.copysign(dist, cross), heading, dist)
+
+    def progress(self, x: float, y: float, prev_s: float | None = None) -> float:
+        """Arc length (in [0, length)) of the centre-line point nearest to (x, y)."""
+        return self.locate(x, y, prev_s).s
+
+    def lateral_deviation(self, x: float, y: float, prev_s: float | None = None) -> float:
+        """Signed distance from the centre-line, m; positive = robot LEFT of the line."""
+        return self.locate(x, y, prev_s).lateral
+
+    def heading_error(self, x: float, y: float, yaw: float, prev_s: float | None = None) -> float:
+        """Robot yaw minus the path direction at the nearest point, wrapped to [-pi, pi)."""
+        return wrap_angle(yaw - self.locate(x, y, prev_s).heading)
+
+    def lap_tracker(self, goal_radius: float = 0.3) -> LapTracker:
+        """A fresh per-episode progress/lap-completion tracker for this track."""
+        return LapTracker(self, goal_radius)
+
+
+class LapTracker:
+    """Unwrapped progress along a track and lap completion; call ``update`` once per step.
+
+    ``travelled`` sums the wrapped change of progress between updates (backwards counts
+    negative), so it is independent of where in the loop the episode starts."""
+
+    def __init__(self, track: Track, goal_radius: float = 0.3) -> None:
+        self.track = track
+        self.goal_radius = goal_radius
+        self.s: float | None = None
+        self.travelled = 0.0
+        self.point: TrackPoint | None = None
+
+    def update(self, x: float, y: float) -> bool:
+        """Advance to the robot position (x, y); returns True once the lap is complete."""
+        tp = self.track.locate(x, y, self.s)
+        if self.s is not None:
+            ds = (tp.s - self.s + self.track.length / 2.0) % self.track.length - self.track.length / 2.0
+            self.travelled += ds
+        self.s, self.point = tp.s, tp
+        return self.done(x, y)
+
+    def done(self, x: float, y: float) -> bool:
+        """Progress covers the length (less the goal radius) and (x, y) is near the start."""
+        x0, y0, _ = self.track.start_pose
+        return (
+            self.travelled >= self.track.length - self.goal_radius
+            and math.hypot(x - x0, y - y0) <= self.goal_radius
+        )
+
+
+# -- loading ------------------------------------------------------------------------------
+_TOP_KEYS = {"name", "start", "segments", "forks", "interference"}
+_FORK_KEYS = {"at", "angle", "length"}
+_INTERFERENCE_KEYS = {
+    "stain": {"type", "at", "offset", "radius", "gray"},
+    "gap": {"type", "at", "length"},
+    "noise": {"type", "at", "offset", "radius", "count", "size", "seed", "gray"},
+}
+MAX_GAP = 0.1  # m; longer gaps are a different path, not interference
+
+
+def resolve_path_file(name_or_file: str) -> Path:
+    """A bare name means ``configs/paths/<name>.yaml``; anything ending in .yaml/.yml is a file."""
+    p = Path(name_or_file)
+    if p.suffix in (".yaml", ".yml"):
+        if not p.is_file():
+            raise ConfigError(f"path file not found: {p}")
+        return p
+    f = PATHS_DIR / f"{name_or_file}.yaml"
+    if not f.is_file():
+        known = ", ".join(sorted(q.stem for q in PATHS_DIR.glob("*.yaml"))) or "none"
+        raise ConfigError(f"unknown path '{name_or_file}' (known: {known}; or give a .yaml file)")
+    return f
+
+
+def load_path(name_or_file: str) -> Track:
+    """Load and validate a path YAML (a name under ``configs/paths/`` or a file); see module
+    docstring for the schema. Raises ``ConfigError`` naming the offending key or the miss."""
+    f = resolve_path_file(name_or_file)
+    try:
+        data = yaml.safe_load(f.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{f}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    return track_from_dict(data, default_name=f.stem, where=str(f))
+
+
+def _num(d: dict, key: str, where: str, default: Any = None, positive: bool = False) -> float:
+    if key not in d:
+        if default is None:
+            raise ConfigError(f"{where}: missing key '{key}'")
+        return default
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ConfigError(f"{where}: '{key}' must be a number, got {v!r}")
+    if positive and v <= 0:
+        raise ConfigError(f"{where}: '{key}' must be > 0, got {v!r}")
+    return float(v)
+
+
+def _check_keys(d: Any, allowed: set[str], where: str) -> dict:
+    if not isinstance(d, dict):
+        raise ConfigError(f"{where}: expected a mapping, got {d!r}")
+    unknown = sorted(set(d) - allowed)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key '{unknown[0]}' (expected: {', '.join(sorted(allowed))})")
+    return d
+
+
+def _list(data: dict, key: str, where: str) -> list:
+    v = data.get(key) or []
+    if not isinstance(v, list):
+        raise ConfigError(f"{where}: '{key}' must be a list")
+    return v
+
+
+def track_from_dict(data: Any, default_name: str = "path", where: str = "path") -> Track:
+    """Build a ``Track`` from parsed YAML (see ``load_path``)."""
+    data = _check_keys(data, _TOP_KEYS, where)
+    name = str(data.get("name", default_name))
+    start = _check_keys(data.get("start"), {"x", "y", "yaw"}, f"{where}: start")
+    x, y = _num(start, "x", f"{where}: start"), _num(start, "y", f"{where}: start")
+    h = math.radians(_num(start, "yaw", f"{where}: start", default=0.0))
+    start_pose = (x, y, h)
+
+    raw = _list(data, "segments", where)
+    if not raw:
+        raise ConfigError(f"{where}: missing key 'segments' (a list of straight/arc primitives)")
+    segments: list[Segment] = []
+    s = 0.0
+    for i, item in enumerate(raw):
+        w = f"{where}: segments[{i}]"
+        item = _check_keys(item, {"straight", "arc"}, w)
+        if len(item) != 1:
+            raise ConfigError(f"{w}: give exactly one of 'straight' or 'arc'")
+        if "straight" in item:
+            length = _num(item, "straight", w, positive=True)
+            k = 0.0
+        else:
+            arc = _check_keys(item["arc"], {"radius", "angle"}, f"{w}.arc")
+            r = _num(arc, "radius", f"{w}.arc", positive=True)
+            ang = math.radians(_num(arc, "angle", f"{w}.arc"))
+            if ang == 0.0:
+                raise ConfigError(f"{w}.arc: 'angle' must be non-zero")
+            length, k = r * abs(ang), math.copysign(1.0 / r, ang)
+        seg = Segment(s, x, y, h, k, length)
+        xe, ye, he = seg.pose_at(np.array(length))
+        x, y, h = float(xe), float(ye), float(he)
+        segments.append(seg)
+        s += length
+
+    miss = math.hypot(x - start_pose[0], y - start_pose[1])
+    turn = math.degrees(wrap_angle(h - start_pose[2]))
+    if miss > CLOSURE_TOL_M or abs(turn) > CLOSURE_TOL_DEG:
+        raise ConfigError(
+            f"{where}: the path does not close: its end misses the start by {miss:.3f} m "
+            f"(dx={x - start_pose[0]:+.3f}, dy={y - start_pose[1]:+.3f}) and {turn:+.1f} deg in heading "
+            f"(total turn must be a multiple of 360 deg)"
+        )
+
+    forks = []
+    for i, item in enumerate(_list(data, "forks", where)):
+        w = f"{where}: forks[{i}]"
+        item = _check_keys(item, _FORK_KEYS, w)
+        forks.append(Fork(_num(item, "at", w) % s, _num(item, "angle", w), _num(item, "length", w, positive=True)))
+
+    interference = []
+    for i, item in enumerate(_list(data, "interference", where)):
+        w = f"{where}: interference[{i}]"
+        if not isinstance(item, dict) or item.get("type") not in _INTERFERENCE_KEYS:
+            raise ConfigError(f"{w}: 'type' must be one of {', '.join(_INTERFERENCE_KEYS)}")
+        _check_keys(item, _INTERFERENCE_KEYS[item["type"]], w)
+        it = Interference(type=item["type"], at=_num(item, "at", w) % s)
+        for key in ("offset", "radius", "length", "size"):
+            if key in item:
+                setattr(it, key, _num(item, key, w, positive=key != "offset"))
+        for key in ("count", "seed", "gray"):
+            if key in item:
+                v = item[key]
+                if not isinstance(v, int) or isinstance(v, bool) or v < 0 or (key == "gray" and v > 255):
+                    raise ConfigError(f"{w}: '{key}' must be a non-negative integer{' <= 255' if key == 'gray' else ''}")
+                setattr(it, key, v)
+        if it.type == "gap" and it.length > MAX_GAP:
+            raise ConfigError(f"{w}: gap 'length' {it.length} m is longer than {MAX_GAP} m")
+        interference.append(it)
+    return Track(name, start_pose, segments, forks, interference)
+
+
+# -- ground texture -----------------------------------------------------------------------
+@dataclass
+class Texture:
+    """A grayscale ground image and where it lies: pixel (row r, col c) has its centre at
+    x = x_min + (c + 0.5) * m_per_px, y = y_max - (r + 0.5) * m_per_px (row 0 is the +y edge)."""
+
+    image: np.ndarray  # uint8 (H, W)
+    x_min: float
+    y_max: float
+    m_per_px: float
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) in metres."""
+        h, w = self.image.shape
+        return self.x_min, self.x_min + w * self.m_per_px, self.y_max - h * self.m_per_px, self.y_max
+
+    def to_px(self, xy: np.ndarray) -> np.ndarray:
+        """World (N, 2) metres to continuous pixel coordinates (col, row), centres at integers."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        return np.column_stack([(xy[:, 0] - self.x_min) / self.m_per_px - 0.5, (self.y_max - xy[:, 1]) / self.m_per_px - 0.5])
+
+
+def draw_texture(
+    track: Track,
+    line_width: float = 0.025,
+    line_gray: int = 0,
+    background_gray: int = 255,
+    m_per_px: float = 0.002,
+    margin: float = 1.5,
+) -> Texture:
+    """Rasterise the path (centre-line, forks, interference) with OpenCV, anti-aliased, onto a
+    background covering the path's bounding box plus ``margin`` metres."""
+    spurs = [_fork_polyline(track, f) for f in track.forks]
+    pts = np.vstack([track.centreline, *spurs]) if spurs else track.centreline
+    lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+    w, h = (int(math.ceil(v)) for v in (hi - lo) / m_per_px)
+    tex = Texture(np.full((h, w), background_gray, np.uint8), float(lo[0]), float(lo[1] + h * m_per_px), m_per_px)
+
+    shift = 4  # sub-pixel precision bits for cv2 drawing
+    scale = float(1 << shift)
+    thick = max(int(round(line_width / m_per_px)), 1)
+
+    def poly(xy: np.ndarray, gray: int, closed: bool = False) -> None:
+        p = np.round(tex.to_px(xy) * scale).astype(np.int32)
+        cv2.polylines(tex.image, [p], closed, int(gray), thick, cv2.LINE_AA, shift)
+
+    poly(track.centreline, line_gray, closed=True)
+    for spur in spurs:
+        poly(spur, line_gray)
+    for it in track.interference:
+        gray = line_gray if it.gray is None else it.gray
+        if it.type == "gap":
+            # paint the background over that stretch, a little wider than the line, square ends
+            s = it.at + np.linspace(0.0, it.length, max(int(it.length / SAMPLE_SPACING) + 2, 2))
+            xy, hd = track._sample(s % track.length)
+            n = np.column_stack([-np.sin(hd), np.cos(hd)]) * (line_width / 2 + 2 * m_per_px)
+            strip = np.round(tex.to_px(np.vstack([xy + n, (xy - n)[::-1]])) * scale).astype(np.int32)
+            cv2.fillPoly(tex.image, [strip], int(background_gray), cv2.LINE_AA, shift)
+        elif it.type == "stain":
+            c = _offset_point(track, it.at, it.offset)
+            cv2.circle(tex.image, _ipt(tex, c, scale), int(round(it.radius / m_per_px * scale)), int(gray), -1, cv2.LINE_AA, shift)
+        else:  # noise: specks scattered uniformly in a disc
+            rng = np.random.default_rng(it.seed)
+            c = _offset_point(track, it.at, it.offset)
+            r = it.radius * np.sqrt(rng.random(it.count))
+            a = rng.random(it.count) * 2 * math.pi
+            for px, py in zip(c[0] + r * np.cos(a), c[1] + r * np.sin(a)):
+                cv2.circle(tex.image, _ipt(tex, (px, py), scale), int(round(it.size / 2 / m_per_px * scale)), int(gray), -1, cv2.LINE_AA, shift)
+    return tex
+
+
+def _ipt(tex: Texture, xy: tuple[float, float], scale: float) -> tuple[int, int]:
+    p = tex.to_px(np.array(xy))[0] * scale
+    return int(round(p[0])), int(round(p[1]))
+
+
+def _offset_point(track: Track, s: float, offset: float) -> tuple[float, float]:
+    x, y, h = track.point_at(s)
+    return x - offset * math.sin(h), y + offset * math.cos(h)
+
+
+def _fork_polyline(track: Track, fork: Fork) -> np.ndarray:
+    x, y, h = track.point_at(fork.at)
+    a = h + math.radians(fork.angle)
+    return np.array([[x, y], [x + fork.length * math.cos(a), y + fork.length * math.sin(a)]])
+
