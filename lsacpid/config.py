@@ -1,0 +1,263 @@
+"""Compose ``configs/`` with Hydra's compose API and validate it into typed dataclasses.
+
+``compose(["path=path2", "algo=sac", "seed=3"])`` returns a :class:`Config` whose nodes are the
+modules' own parameter dataclasses (``ControlConfig``, ``RewardConfig``, ``LSACConfig``, ...)
+plus :class:`RunConfig` (budget, evaluation, checkpoints). Every bad input becomes a
+:class:`~lsacpid.errors.ConfigError` with one line that names the key or the file: malformed
+YAML, an unknown key, a wrong type, an out-of-range value, an unknown group option, a bad
+override, an unknown or open-loop path.
+
+Layout of the composed config (``configs/config.yaml`` holds the defaults list):
+
+- ``algo`` (group ``configs/algo/``): the agent's ``LSACConfig`` fields plus ``name`` and
+  ``lam`` (λ of the Lyapunov shaping). ``algo.gamma`` is also the shaping's γ, so that the
+  shaping stays potential-based; ``reward`` therefore has no ``lam``/``gamma`` of its own.
+- ``robot``, ``sim`` (groups), ``camera``, ``perception``, ``control``, ``reward``, ``env``: one
+  node per module dataclass.
+- ``path``: a plain string, a name under ``configs/paths/`` or a YAML file anywhere, resolved by
+  ``lsacpid.track.load_path``. DESIGN.md puts ``path`` in the defaults list; a Hydra group can
+  only select files inside the search path, so a plain key is used instead (same command line:
+  ``path=path2`` or ``path=/any/where/my_path.yaml``).
+- ``seed``, ``run``: the run's seed and :class:`RunConfig`.
+
+``config_dir`` adds a user's config folder to Hydra's search path (searched after the shipped
+``configs/``), so ``algo=my_algo`` can pick ``DIR/algo/my_algo.yaml``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
+from hydra.core.config_store import ConfigStore
+from hydra.errors import HydraException, MissingConfigException, OverrideParseException
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from lsacpid.agent.lsac import LSACConfig
+from lsacpid.control import ControlConfig
+from lsacpid.errors import ConfigError
+from lsacpid.perception import PerceptionConfig
+from lsacpid.reward import RewardConfig
+
+#: The shipped config folder (``configs/`` at the repository root).
+CONFIGS_DIR = Path(__file__).resolve().parent.parent / "configs"
+
+
+@dataclass
+class RunConfig:
+    """Training budget, evaluation and checkpoint schedule, output folder."""
+
+    name: str = ""  # run folder name under out_dir; "" -> "<path>_<algo>_s<seed>"
+    out_dir: str = "runs"
+    episodes: int = 1500  # budget in episodes (0: no episode limit; then env_steps must be set)
+    env_steps: int = 0  # budget in environment steps (0: none); checked at episode ends
+    eval_every: int = 50  # episodes between deterministic evaluations (0: never)
+    eval_episodes: int = 5  # seeded trials per evaluation
+    checkpoint_every: int = 10  # episodes between "latest" checkpoints (and at the end)
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        for key in ("episodes", "env_steps", "eval_every", "checkpoint_every"):
+            if getattr(self, key) < 0:
+                raise ConfigError(f"run.{key} must be >= 0, got {getattr(self, key)}")
+        if self.episodes == 0 and self.env_steps == 0:
+            raise ConfigError("run.episodes and run.env_steps are both 0: set a training budget")
+        for key in ("eval_episodes", "torch_threads"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"run.{key} must be >= 1, got {getattr(self, key)}")
+        if self.checkpoint_every == 0:
+            raise ConfigError("run.checkpoint_every must be >= 1, got 0")
+        if "/" in self.name or self.name in (".", ".."):
+            raise ConfigError(f"run.name must be a folder name, got {self.name!r}")
+
+
+def _fields_without(cls: type, drop: tuple[str, ...], name: str, extra: list | None = None,
+                    bases: tuple = ()) -> type:
+    """A dataclass with ``cls``'s fields minus ``drop`` (defaults kept), plus ``extra``."""
+    spec = []
+    for f in dataclasses.fields(cls):
+        if f.name in drop:
+            continue
+        if f.default is not dataclasses.MISSING:
+            spec.append((f.name, f.type, field(default=f.default)))
+        else:
+            spec.append((f.name, f.type, field(default_factory=f.default_factory)))
+    return dataclasses.make_dataclass(name, spec + (extra or []), bases=bases)
+
+
+#: ``algo`` node: the agent's hyperparameters plus the algorithm's name and λ.
+AlgoConfig = dataclasses.make_dataclass(
+    "AlgoConfig", [("name", str, field(default="lsac")), ("lam", float, field(default=1.0))],
+    bases=(LSACConfig,),
+)
+#: ``reward`` node: ``RewardConfig`` without λ and γ (they come from ``algo``).
+RewardNode = _fields_without(RewardConfig, ("lam", "gamma"), "RewardNode")
+
+
+@dataclass
+class Config:
+    """The whole composed configuration of one run."""
+
+    path: str = "path1"
+    seed: int = 0
+    run: RunConfig = field(default_factory=RunConfig)
+    algo: Any = field(default_factory=AlgoConfig)
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    reward: Any = field(default_factory=RewardNode)
+
+
+# Structured-config annotations: OmegaConf needs the real classes for the dynamic nodes.
+Config.__annotations__.update(algo=AlgoConfig, reward=RewardNode)
+# The schema is the first entry of config.yaml's defaults list: every node exists (so
+# `control.a=0.3` can be overridden without a YAML file for it) and Hydra type-checks overrides.
+ConfigStore.instance().store(name="lsacpid_schema", node=Config)
+
+
+# ---------------------------------------------------------------------------- composing
+def compose(overrides: list[str] | tuple[str, ...] = (), config_dir: str | None = None) -> Config:
+    """Compose ``configs/config.yaml`` with Hydra overrides (and a user's config folder) and
+    validate it; ``ConfigError`` with one line for any bad input."""
+    overrides = list(overrides)
+    if config_dir is not None:
+        user = Path(config_dir).expanduser().resolve()
+        if not user.is_dir():
+            raise ConfigError(f"--config-dir {config_dir}: no such folder")
+        overrides.append(f"hydra.searchpath=[file://{user}]")
+    try:
+        with initialize_config_dir(config_dir=str(CONFIGS_DIR), version_base=None):
+            raw = hydra_compose(config_name="config", overrides=overrides)
+    except yaml.YAMLError as exc:
+        raise ConfigError(_yaml_message(exc)) from None
+    except HydraException as exc:
+        raise ConfigError(_hydra_message(exc)) from None
+    except OmegaConfBaseException as exc:
+        raise ConfigError(_omegaconf_message(exc)) from None
+    return validate(raw)
+
+
+def validate(raw: DictConfig | dict) -> Config:
+    """Typed, checked :class:`Config` from a composed or loaded mapping."""
+    try:
+        if isinstance(raw, DictConfig):  # plain values, so that keys added with + are checked too
+            raw = OmegaConf.to_container(raw, resolve=True)
+        merged = OmegaConf.merge(OmegaConf.structured(Config), raw)
+        cfg = OmegaConf.to_object(merged)
+    except OmegaConfBaseException as exc:
+        raise ConfigError(_omegaconf_message(exc)) from None
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace("agent.", "algo.", 1)) from None
+    assert isinstance(cfg, Config)
+    agent_config(cfg)
+    reward_config(cfg)
+    if not cfg.run.name:
+        cfg.run.name = default_run_name(cfg)
+    return cfg
+
+
+def default_run_name(cfg: Config) -> str:
+    """``<path>_<algo>_s<seed>``, the path as its file stem when it is a file."""
+    return f"{Path(cfg.path).stem}_{cfg.algo.name}_s{cfg.seed}"
+
+
+def to_yaml(cfg: Config) -> str:
+    """The resolved config as YAML (what ``config.yaml`` in a run folder holds)."""
+    return OmegaConf.to_yaml(OmegaConf.structured(cfg))
+
+
+def load_run_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """The validated config stored in a run folder's ``config.yaml``, with dotted
+    ``key=value`` overrides applied (the runner restricts which keys may change)."""
+    path = Path(run_dir) / "config.yaml"
+    if not Path(run_dir).is_dir():
+        raise ConfigError(f"run folder not found: {run_dir}")
+    if not path.is_file():
+        raise ConfigError(f"{run_dir} is not a run folder (no config.yaml)")
+    try:
+        raw = OmegaConf.load(path)
+        if overrides:
+            raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(list(overrides)))
+    except yaml.YAMLError as exc:
+        raise ConfigError(_yaml_message(exc)) from None
+    except OmegaConfBaseException as exc:
+        raise ConfigError(f"{path}: {_omegaconf_message(exc)}") from None
+    return validate(raw)
+
+
+# ---------------------------------------------------------------------------- module configs
+def agent_config(cfg: Config) -> LSACConfig:
+    """The agent's ``LSACConfig`` from the ``algo`` node (run.torch_threads wins)."""
+    values = {f.name: getattr(cfg.algo, f.name) for f in dataclasses.fields(LSACConfig)}
+    values["torch_threads"] = cfg.run.torch_threads
+    try:
+        return LSACConfig(**values)
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace("agent.", "algo.", 1)) from None
+
+
+def reward_config(cfg: Config) -> RewardConfig:
+    """``RewardConfig`` with λ = algo.lam and γ = algo.gamma."""
+    values = dataclasses.asdict(cfg.reward)
+    return RewardConfig(**values, lam=cfg.algo.lam, gamma=cfg.algo.gamma)
+
+
+# ---------------------------------------------------------------------------- error wording
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _yaml_message(exc: yaml.YAMLError) -> str:
+    mark = getattr(exc, "problem_mark", None)
+    where = f"{mark.name} line {mark.line + 1}" if mark is not None else "a config file"
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    return f"malformed YAML in {where}: {problem}"
+
+
+def _omegaconf_message(exc: OmegaConfBaseException) -> str:
+    key = getattr(exc, "full_key", None) or getattr(exc, "key", None)
+    first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    m = re.match(r"Key '([^']+)' not in '(\w+)'", first)
+    if m:
+        return f"unknown key '{key or m.group(1)}'"
+    m = re.match(r"Value '(.*)' of type '(\w+)' could not be converted to (\w+)", first)
+    if m:
+        return f"{key}: expected {m.group(3).lower()}, got {m.group(1)!r}"
+    if "Missing mandatory value" in first:
+        return f"{key}: missing value"
+    return f"{key}: {first}" if key else _one_line(first)
+
+
+def _hydra_message(exc: HydraException) -> str:
+    text = str(exc)
+    if isinstance(exc, MissingConfigException):
+        m = re.search(r"Could not find '([^/']+)/([^']+)'", text)
+        if m:
+            group, option = m.groups()
+            avail = re.search(rf"Available options in '{group}':\n((?:\t.*\n?)*)", text)
+            names = ", ".join(x.strip() for x in avail.group(1).splitlines()) if avail else ""
+            return f"unknown {group} option '{option}'" + (f" (available: {names})" if names else "")
+        m = re.search(r"Could not find '([^']+)'", text)
+        if m:
+            return f"config not found: '{m.group(1)}'"
+    if isinstance(exc, OverrideParseException):
+        lines = text.splitlines()
+        return f"bad override: {lines[0].removeprefix('Error parsing override ')}" + (
+            f" ({lines[1]})" if len(lines) > 1 and not lines[1].startswith("See ") else "")
+    cause = exc.__cause__
+    if isinstance(cause, OmegaConfBaseException):
+        key = getattr(cause, "full_key", None)
+        if "not in struct" in str(cause) and key:
+            return f"unknown key '{key}'"
+        return _omegaconf_message(cause)
+    if isinstance(cause, yaml.YAMLError):
+        return _yaml_message(cause)
+    if text.startswith("Ambiguous value for argument"):
+        return _one_line(text.splitlines()[0]) + " (sweeps a=1,2 are for sweep-lambda)"
+    return _one_line(text.splitlines()[0] if text else type(exc).__name__)
