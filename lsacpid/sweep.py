@@ -253,9 +253,18 @@ def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
     except Exception as exc:  # a failing trial is recorded; the sweep goes on
         message = f"{type(exc).__name__}: {exc}".splitlines()[0]
         result.update(status="failed", error=message, lam=resolved_lambda(run_dir))
-        run_dir.mkdir(parents=True, exist_ok=True)
-        _atomic_write(run_dir / ERROR_FILE, message + "\n\n" + traceback.format_exc())
+        _write_error(run_dir, message + "\n\n" + traceback.format_exc())
     return result
+
+
+def _write_error(run_dir: Path, text: str) -> None:
+    """Leave ``ERROR.txt`` in the trial folder; a folder that cannot be written is no reason
+    to lose the result, which is also returned to the driver."""
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        _atomic_write(run_dir / ERROR_FILE, text)
+    except OSError:
+        pass
 
 
 def _init_worker() -> None:
@@ -272,9 +281,7 @@ def _failed_result(trial: Trial, message: str) -> dict[str, Any]:
     """Result of a trial whose worker died (no marker could be written by the worker)."""
     result = _base_result(trial)
     result.update(status="failed", error=message, lam=math.nan)
-    run_dir = Path(trial.run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    _atomic_write(run_dir / ERROR_FILE, message + "\n")
+    _write_error(Path(trial.run_dir), message + "\n")
     return result
 
 
@@ -360,6 +367,8 @@ def _run_local(jobs: Sequence[tuple[Trial, bool]], workers: int) -> Iterator[dic
                     yield fut.result()
                 except BrokenProcessPool:
                     yield _failed_result(futures[fut], "worker process died (crash or out of memory)")
+                except Exception as exc:  # run_trial never raises; this is the pool failing
+                    yield _failed_result(futures[fut], f"worker failed: {type(exc).__name__}: {exc}")
         except BaseException:
             for fut in futures:
                 fut.cancel()

@@ -1,0 +1,170 @@
+"""Tests of lsacpid.sweep: override expansion, aggregation, and real 2 x 2 sweeps of tiny
+training runs (complete, rerun skips, a failing trial does not stop the others), then plotting
+the real runs' output."""
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from lsacpid.cli import app
+from lsacpid.errors import ConfigError
+from lsacpid.plots import plot_paths
+from lsacpid.sweep import (
+    AGGREGATE_CSV,
+    DONE_FILE,
+    ERROR_FILE,
+    TRIALS_CSV,
+    aggregate,
+    default_sweep_name,
+    expand_trials,
+    parse_overrides,
+    run_sweep,
+)
+
+# A tiny, fast training run on the short test path: small network, few episodes.
+TINY = [
+    f"path={Path(__file__).parent / 'fixtures' / 'short_path.yaml'}",
+    "run.episodes=3",
+    "run.eval_every=0",
+    "run.checkpoint_every=1",
+    "algo.hidden=16",
+    "algo.batch_size=16",
+    "algo.buffer_size=2000",
+    "algo.warmup_steps=20",
+]
+
+
+def read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+# ---------------------------------------------------------------- expansion (no training)
+
+
+def test_parse_overrides_splits_fixed_and_swept():
+    fixed, swept = parse_overrides(["algo.lam=0,0.35,1", "run.episodes=3", "x=range(1,4)", "algo=choice(sac,lsac)"])
+    assert fixed == ["run.episodes=3"]
+    assert swept == [("algo.lam", ["0", "0.35", "1"]), ("x", ["1", "2", "3"]), ("algo", ["sac", "lsac"])]
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        (["seed=1,2"], "--seeds"),
+        (["algo.lam=0", "algo.lam=1"], "twice"),
+        (["algo.lam=interval(0,1)"], "enumerated"),
+        (["algo.lam=(0"], "bad override"),
+    ],
+)
+def test_parse_overrides_rejects(overrides, match):
+    with pytest.raises(ConfigError, match=match):
+        parse_overrides(overrides)
+
+
+def test_expand_trials_is_configs_times_seeds(tmp_path):
+    trials = expand_trials(["algo.lam=0,1", "run.episodes=3"], seeds=2, sweep_dir=tmp_path)
+    assert [t.trial_id for t in trials] == [
+        "algo.lam=0__seed=0", "algo.lam=0__seed=1", "algo.lam=1__seed=0", "algo.lam=1__seed=1",
+    ]
+    assert trials[3].overrides == ("run.episodes=3", "algo.lam=1", "seed=1")
+    assert trials[3].run_dir == str(tmp_path.resolve() / "algo.lam=1__seed=1")
+    with pytest.raises(ConfigError, match="seeds"):
+        expand_trials([], seeds=0, sweep_dir=tmp_path)
+
+
+def test_default_sweep_name_is_stable():
+    assert default_sweep_name(["algo.lam=0,1"], 2) == default_sweep_name(["algo.lam=0,1"], 2)
+    assert default_sweep_name(["algo.lam=0,1"], 2) != default_sweep_name(["algo.lam=0,1"], 3)
+
+
+def _result(lam, seed, conv, final, steps, status="done"):
+    return {
+        "trial_id": f"algo.lam={lam}__seed={seed}", "swept": {"algo.lam": lam, "seed": str(seed)},
+        "status": status, "error": "" if status == "done" else "RuntimeError: boom", "lam": float(lam),
+        "convergence_episode": conv, "final_success_rate": final, "steps_per_lap": steps,
+    }
+
+
+def test_aggregate_mean_ci_per_lambda_and_failures():
+    results = [
+        _result("0", 0, 100, 0.8, 300), _result("0", 1, 120, 0.9, 320), _result("0", 2, 110, 0.85, 310),
+        _result("1", 0, 80, 0.9, 280), _result("1", 1, math.nan, 0.0, math.nan),
+        _result("1", 2, math.nan, math.nan, math.nan, status="failed"),
+    ]
+    rows = {r["algo.lam"]: r for r in aggregate(results)}
+    r0, r1 = rows["0"], rows["1"]
+    assert (r0["n_trials"], r0["n_failed"], r0["n_converged"]) == (3, 0, 3)
+    assert r0["convergence_episode_mean"] == pytest.approx(110.0)
+    # t(0.975, 2) = 4.3027, sd = 10, n = 3
+    assert r0["convergence_episode_ci_high"] - 110 == pytest.approx(4.3027 * 10 / math.sqrt(3), abs=1e-3)
+    assert (r1["n_trials"], r1["n_failed"], r1["n_converged"]) == (3, 1, 1)
+    assert r1["convergence_episode_mean"] == 80 and math.isnan(r1["convergence_episode_ci_low"])
+    assert r1["final_success_rate_mean"] == pytest.approx(0.45)
+    assert "RuntimeError: boom" in r1["errors"] and r0["errors"] == ""
+
+
+def test_bad_sweep_input_fails_before_any_trial(tmp_path):
+    result = CliRunner().invoke(
+        app, ["sweep-lambda", "algo.lam=0,1", "algo.nonsense=3", "--seeds", "1", "--root", str(tmp_path), "--name", "bad"]
+    )
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines()[-1].startswith("error:")
+    assert "nonsense" in result.output
+    assert not (tmp_path / "bad").exists()
+
+
+# ---------------------------------------------------------------- real sweeps (tiny training)
+
+
+def test_sweep_2x2_completes_rerun_skips_and_plots(tmp_path):
+    sweep_dir = tmp_path / "lam"
+    report = run_sweep(["algo.lam=0,1", *TINY], seeds=2, sweep_dir=sweep_dir, workers=2)
+    assert [r["status"] for r in report.results] == ["done"] * 4, [r.get("error") for r in report.results]
+    assert len(report.ran) == 4 and not report.skipped
+    for r in report.results:
+        run_dir = sweep_dir / r["trial_id"]
+        assert json.loads((run_dir / DONE_FILE).read_text())["status"] == "done"
+        assert (run_dir / "metrics.csv").is_file() and (run_dir / "config.yaml").is_file()
+        assert r["episodes"] == 3
+    rows = read_csv(sweep_dir / AGGREGATE_CSV)
+    assert [(r["algo.lam"], r["lam"], r["n_trials"], r["n_failed"]) for r in rows] == [
+        ("0", "0", "2", "0"), ("1", "1", "2", "0"),
+    ]
+    assert len(read_csv(sweep_dir / TRIALS_CSV)) == 4
+
+    mtimes = {p: p.stat().st_mtime_ns for p in sweep_dir.rglob("metrics.csv")}
+    again = run_sweep(["algo.lam=0,1", *TINY], seeds=2, sweep_dir=sweep_dir, workers=2)
+    assert len(again.skipped) == 4 and not again.ran
+    assert {p: p.stat().st_mtime_ns for p in sweep_dir.rglob("metrics.csv")} == mtimes
+    assert read_csv(sweep_dir / AGGREGATE_CSV) == rows
+
+    # plot the real runs: one run, a comparison of two, and the sweep folder
+    one = sweep_dir / "algo.lam=1__seed=0"
+    written = plot_paths([one, sweep_dir / "algo.lam=0__seed=0", sweep_dir], out_dir=tmp_path / "figs")
+    for stem in ("comparison", "lambda_sensitivity", "lambda_convergence"):
+        assert (tmp_path / "figs" / f"{stem}.png").stat().st_size > 1000
+    assert (tmp_path / "figs" / one.name / "success_rate.pdf") in written
+
+
+def test_failing_trial_is_recorded_and_the_others_go_on(tmp_path):
+    # A buffer this large passes config validation but cannot be allocated: a run-time failure.
+    overrides = [*TINY, "algo.buffer_size=2000,100000000000000"]
+    result = CliRunner().invoke(
+        app, ["sweep-lambda", *overrides, "--seeds", "1", "--workers", "2", "--root", str(tmp_path), "--name", "f"]
+    )
+    assert result.exit_code == 1, result.output
+    sweep_dir = tmp_path / "f"
+    trials = {r["trial_id"]: r for r in read_csv(sweep_dir / TRIALS_CSV)}
+    ok, bad = trials["algo.buffer_size=2000__seed=0"], trials["algo.buffer_size=100000000000000__seed=0"]
+    assert ok["status"] == "done" and ok["episodes"] == "3"
+    assert bad["status"] == "failed" and bad["error"]
+    assert (sweep_dir / bad["trial_id"] / ERROR_FILE).read_text().startswith(bad["error"])
+    agg = {r["algo.buffer_size"]: r for r in read_csv(sweep_dir / AGGREGATE_CSV)}
+    assert agg["100000000000000"]["n_failed"] == "1" and bad["error"] in agg["100000000000000"]["errors"]
+    assert agg["2000"]["n_failed"] == "0"
+    assert "1 failed" in result.output
