@@ -1,0 +1,381 @@
+"""Line perception (paper section 3.3, "State representations").
+
+camera image -> binary image -> seed row -> upward region growing -> five path points,
+tracking error e_m and path curvature c_path.
+
+Pipeline
+1. Binarise: dark = line. ``method="fixed"``: gray < ``threshold``; ``method="otsu"``: Otsu's
+   threshold, unless the two Otsu classes differ by less than ``min_contrast`` grey levels (an
+   image with no line in it), in which case nothing is dark.
+2. Dark runs of every row at once (``np.diff`` of the zero-padded binary image). Runs narrower
+   than ``min_run_px`` are dropped as noise.
+3. Seed (paper steps 1-4): scan rows from the bottom; the first row whose dark pixels form a
+   single run of ``min_seed_px``..``max_seed_px`` pixels is the seed row; the seed is the middle
+   of that run.
+4. Upward growing (paper steps 1-3): in the row above, take the run that overlaps (or touches
+   diagonally) the current run. If none does, search runs within ``search_px`` of the predicted
+   position (the left/right neighbourhood), in that row and up to ``max_gap_rows`` rows further up
+   (bridging a gap). The predicted position extrapolates the direction of travel, a line through
+   the last ``direction_rows`` seed points. Among several candidates (a fork) the one nearest the
+   prediction wins, so growth keeps the branch that continues the current direction, not the spur.
+   A run wider than the expected line width by more than ``split_px`` (the junction of a fork, a
+   T-spur, a stain touching the line) is cut to the expected width, keeping the edge that agrees
+   with the prediction. (The expected width is a running average of the line's width across
+   its direction, stretched by the current slope.) Growth stops at the top row, when nothing is found, or (``stop_at_border``)
+   when the line leaves through the left or right image side (a cut-off run has a biased centre).
+   A grown region of fewer than ``min_rows`` rows is a stain, not the line: the seed scan resumes
+   above it. Blobs not connected to the grown region are never looked at.
+5. Five points (paper step 5): the grown seed points span image rows ``v_bottom`` (the seed) to
+   ``v_top`` (the last grown row). Point k (k = 1..5) lies at row
+   ``v_bottom - (k - 1)/4 * (v_bottom - v_top)``, i.e. at the minimum, 1/4, 1/2, 3/4 and
+   maximum of the grown ordinate range measured upward from the seed; its column is interpolated
+   linearly between the seed points of the neighbouring grown rows (rows of a bridged gap have
+   none).
+6. Normalisation (project convention): x = ((W-1)/2 - u) / ((W-1)/2), positive LEFT of the image
+   centre (the robot's +y side); y = ((H-1)/2 - v) / ((H-1)/2), -1 at the bottom row, +1 at the
+   top. ``e_m = x1``. The 13-dim state is ``[*p.points.ravel(), e_c, v, w]``:
+   ``p.points.ravel()`` is ``[x1 y1 x2 y2 x3 y3 x4 y4 x5 y5]``.
+7. Curvature: the seed points are mapped to the ground (robot frame, x forward, y left) through
+   the inverse perspective homography; they are split into three consecutive thirds; c_path is
+   the signed Menger curvature of the three thirds' centroids, positive for a left (CCW) bend, in
+   1/m. Centroids rather than three single points because single pixel centres are quantised to
+   half a pixel, which swamps the sagitta of a wide bend; for arcs of a circle the centroids of
+   its thirds lie on a concentric circle, so the bias is a factor (a/sin a) ~ 1 + a^2/6 for thirds
+   subtending 2a (under 1 % for the arcs in view). c_path = 0 when undefined (fewer than three
+   seed points, or the centroids closer than ``min_span_m``).
+
+``e_c = robot_curvature(v, w) - c_path`` is formed by the environment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+
+@dataclass
+class PerceptionConfig:
+    """Perception parameters. Pixel/row sizes are chosen for 80x60 and also work at 160x120."""
+
+    method: str = "otsu"  # "fixed" | "otsu"
+    threshold: int = 128  # fixed method: gray < threshold is dark
+    min_contrast: int = 40  # otsu method: class means closer than this -> nothing is dark
+    min_run_px: int = 2  # narrower dark runs are noise
+    min_seed_px: int = 2  # a "single path" seed row: exactly one run of min..max pixels
+    max_seed_px: int = 24
+    search_px: int = 6  # left/right neighbourhood beyond the expected line edges
+    max_gap_rows: int = 6  # bridge gaps of up to this many rows
+    direction_rows: int = 6  # seed points used to extrapolate the direction of travel
+    edge_tol_px: float = 1.0  # a run edge beyond the predicted one by more: a junction, cut it
+    stop_at_border: bool = True  # stop when the line leaves through the image side
+    min_rows: int = 3  # a grown region spanning fewer rows is a stain; seek a new seed above
+    min_span_m: float = 0.05  # curvature undefined (0) below this ground span
+    curvature_group: float = 1 / 6  # fraction of the seed points averaged into each of 3 points
+
+
+@dataclass(frozen=True, eq=False)
+class Perception:
+    """Result of ``perceive``. When ``found`` is False, ``reason`` says why and every array is
+    zeros (``seed_points``/``region`` empty)."""
+
+    found: bool
+    reason: str  # "" when found
+    points_px: np.ndarray  # (5, 2) pixel (u, v) of points 1 (lowest) .. 5 (highest)
+    points: np.ndarray  # (5, 2) normalised (x, y), see module docstring
+    e_m: float  # = x1
+    c_path: float  # signed path curvature, 1/m, positive = bends left
+    seed: np.ndarray  # (2,) pixel (u, v) of the seed
+    seed_points: np.ndarray  # (N, 2) pixel (u, v) of the grown seed points, bottom to top
+    region: np.ndarray  # (N, 3) int rows [v, u_start, u_end) of the grown runs
+    threshold: int = field(default=0)  # the grey level used for binarisation
+
+
+def not_found(reason: str, threshold: int = 0) -> Perception:
+    """The defined "no line" result."""
+    return Perception(
+        found=False,
+        reason=reason,
+        points_px=np.zeros((5, 2)),
+        points=np.zeros((5, 2)),
+        e_m=0.0,
+        c_path=0.0,
+        seed=np.zeros(2),
+        seed_points=np.zeros((0, 2)),
+        region=np.zeros((0, 3), dtype=int),
+        threshold=threshold,
+    )
+
+
+def to_gray(image: np.ndarray) -> np.ndarray:
+    """uint8 HxW grayscale from HxW, HxWx3 (RGB) or HxWx4 (RGBA) uint8."""
+    if image.dtype != np.uint8:
+        raise ValueError(f"image must be uint8, got {image.dtype}")
+    if image.ndim == 2:
+        return image
+    if image.ndim == 3 and image.shape[2] in (3, 4):
+        code = cv2.COLOR_RGB2GRAY if image.shape[2] == 3 else cv2.COLOR_RGBA2GRAY
+        return cv2.cvtColor(image, code)
+    raise ValueError(f"image must be HxW, HxWx3 or HxWx4, got shape {image.shape}")
+
+
+def binarise(gray: np.ndarray, cfg: PerceptionConfig) -> tuple[np.ndarray, int]:
+    """Boolean dark-pixel mask and the threshold used (dark = gray < threshold)."""
+    if cfg.method == "fixed":
+        t = int(cfg.threshold)
+    elif cfg.method == "otsu":
+        otsu, _ = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+        t = int(otsu) + 1  # cv2 puts gray <= otsu in the dark class
+        dark = gray < t
+        n_dark = int(dark.sum())
+        if n_dark == 0 or n_dark == gray.size:
+            return np.zeros(gray.shape, bool), t
+        total = float(gray.sum(dtype=np.int64))
+        dark_sum = float(gray[dark].sum(dtype=np.int64))
+        mean_dark = dark_sum / n_dark
+        mean_light = (total - dark_sum) / (gray.size - n_dark)
+        if mean_light - mean_dark < cfg.min_contrast:
+            return np.zeros(gray.shape, bool), t
+        return dark, t
+    else:
+        raise ValueError(f"unknown binarisation method {cfg.method!r} (fixed | otsu)")
+    return gray < t, t
+
+
+def row_runs(dark: np.ndarray, min_width: int) -> tuple[list[int], list[int], list[int]]:
+    """All dark runs of all rows: per-row offsets into the start/end column lists (end
+    exclusive), runs in row-major order. Runs narrower than ``min_width`` are dropped."""
+    h, w = dark.shape
+    pad = np.zeros((h, w + 2), np.int8)
+    pad[:, 1:-1] = dark
+    d = np.diff(pad, axis=1)
+    rows, starts = np.nonzero(d == 1)
+    ends = np.nonzero(d == -1)[1]
+    keep = ends - starts >= min_width
+    rows, starts, ends = rows[keep], starts[keep], ends[keep]
+    offsets = np.zeros(h + 1, np.int64)
+    np.cumsum(np.bincount(rows, minlength=h), out=offsets[1:])
+    return offsets.tolist(), starts.tolist(), ends.tolist()
+
+
+def _direction(us: list[float], vs: list[int], n: int) -> tuple[float, float]:
+    """Direction of travel at the last seed point: slope du/dr and its rate d2u/dr2, r = rows
+    upward, from two consecutive windows of ``n`` seed points (slope only while fewer exist)."""
+    m = len(us) - 1
+    if m == 0:
+        return 0.0, 0.0
+    k = min(n, m)
+    d1 = (us[-1] - us[-1 - k]) / (vs[-1 - k] - vs[-1])
+    if m < 2 * k or k < 2:
+        return d1, 0.0
+    d2 = (us[-1 - k] - us[-1 - 2 * k]) / (vs[-1 - 2 * k] - vs[-1 - k])
+    acc = (d1 - d2) / ((vs[-1 - 2 * k] - vs[-1]) / 2.0)
+    return d1 + acc * (vs[-1 - k] - vs[-1]) / 2.0, acc
+
+
+def _grow(
+    seed_row: int, s0: int, e0: int, offsets: list[int], starts: list[int], ends: list[int],
+    width: int, cfg: PerceptionConfig,
+) -> tuple[list[float], list[int], list[tuple[int, int, int]]]:
+    """Grow upward from the seed run; returns seed-point columns, rows and the grown runs.
+
+    Runs are handled with continuous edges: pixel columns a..b-1 cover [a - 0.5, b - 0.5]."""
+    us = [(s0 + e0 - 1) / 2.0]
+    vs = [seed_row]
+    region = [(seed_row, s0, e0)]
+    left, right = s0 - 0.5, e0 - 0.5
+    w_norm = float(e0 - s0)  # running line width measured perpendicular to the line
+    n_dir = max(2, cfg.direction_rows)
+    row = seed_row
+    while row > 0:
+        slope, acc = _direction(us, vs, n_dir)
+        stretch = math.sqrt(1.0 + slope * slope)
+        w_exp = w_norm * stretch  # expected run width at this slope
+        best = None
+        # direct overlap (8-connected) in the next row up
+        r = row - 1
+        pred = us[-1] + slope + 0.5 * acc
+        for i in range(offsets[r], offsets[r + 1]):
+            a, b = starts[i] - 0.5, ends[i] - 0.5
+            if a <= right and b >= left:
+                key = max(a - pred, pred - b, 0.0)
+                if best is None or key < best[0]:
+                    best = (key, r, i)
+        # neighbourhood search, in this row and bridging up to max_gap_rows rows
+        if best is None:
+            for r in range(row - 1, max(row - 2 - cfg.max_gap_rows, -1), -1):
+                pred = us[-1] + (slope + 0.5 * acc * (row - r)) * (row - r)
+                lo = pred - w_exp / 2 - cfg.search_px
+                hi = pred + w_exp / 2 + cfg.search_px
+                for i in range(offsets[r], offsets[r + 1]):
+                    a, b = starts[i] - 0.5, ends[i] - 0.5
+                    if a <= hi and b >= lo:
+                        key = max(a - pred, pred - b, 0.0)
+                        if best is None or key < best[0]:
+                            best = (key, r, i)
+                if best is not None:
+                    break
+        if best is None:
+            break
+        _, r, i = best
+        a, b = starts[i] - 0.5, ends[i] - 0.5
+        # a junction (fork, T-spur, stain touching the line) widens the run beyond the predicted
+        # window on one side: keep the edge that continues the line, cut the other one
+        shift = pred - us[-1]
+        lo, hi = left + shift, right + shift
+        tol = cfg.edge_tol_px
+        cut = True
+        if lo - a > tol and b - hi <= tol and b - lo >= 0.5 * w_exp:
+            a = lo
+        elif b - hi > tol and lo - a <= tol and hi - a >= 0.5 * w_exp:
+            b = hi
+        elif b - a > w_exp + 2 * tol:
+            c = min(max(pred, a + w_exp / 2), b - w_exp / 2)
+            a, b = c - w_exp / 2, c + w_exp / 2
+        else:
+            cut = False
+        if cfg.stop_at_border:
+            at_left, at_right = a <= -0.5, b >= width - 0.5
+            if (at_left and left > -0.5) or (at_right and right < width - 0.5):
+                break
+        left, right = a, b
+        us.append((a + b) / 2.0)
+        vs.append(r)
+        region.append((r, math.floor(a + 0.5), math.ceil(b + 0.5)))
+        if not cut:
+            w_norm += 0.1 * ((b - a) / stretch - w_norm)
+        row = r
+    return us, vs, region
+
+
+def five_points(us: list[float], vs: list[int]) -> np.ndarray:
+    """Points 1..5 at the minimum, 1/4, 1/2, 3/4 and maximum of the grown ordinate range
+    (rows measured upward from the seed); columns interpolated between grown rows. (5, 2)."""
+    v = np.asarray(vs, float)[::-1]  # increasing rows for np.interp
+    u = np.asarray(us, float)[::-1]
+    targets = v[-1] - np.linspace(0.0, 1.0, 5) * (v[-1] - v[0])
+    return np.column_stack([np.interp(targets, v, u), targets])
+
+
+def normalise(points_px: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Pixel (u, v) -> normalised (x, y) in [-1, 1], x positive left, y positive up."""
+    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+    return np.column_stack([(cx - points_px[:, 0]) / cx, (cy - points_px[:, 1]) / cy])
+
+
+def menger_curvature(p1: np.ndarray, p2: np.ndarray, p3: np.ndarray) -> float:
+    """Signed curvature of the circle through three 2-D points: positive when p1 -> p2 -> p3
+    turns counter-clockwise (left, in a frame with x forward, y left); 0 for coincident points."""
+    a, b, c = p2 - p1, p3 - p2, p3 - p1
+    denom = float(np.linalg.norm(a) * np.linalg.norm(b) * np.linalg.norm(c))
+    if denom == 0.0:
+        return 0.0
+    return 2.0 * float(a[0] * c[1] - a[1] * c[0]) / denom
+
+
+def path_curvature(
+    seed_points: np.ndarray, ground_from_pixel: np.ndarray, width: int, height: int,
+    min_span_m: float, group: float,
+) -> float:
+    """c_path from the seed points: ground-map, centroids of three thirds, Menger curvature."""
+    n = len(seed_points)
+    if n < 3:
+        return 0.0
+    q = np.column_stack([seed_points, np.ones(n)]) @ ground_from_pixel.T
+    w_ref = ground_from_pixel[2] @ np.array([(width - 1) / 2.0, height - 1.0, 1.0])
+    below_horizon = q[:, 2] * w_ref > 0
+    q = q[below_horizon]
+    if len(q) < 3:
+        return 0.0
+    ground = q[:, :2] / q[:, 2:3]
+    n = len(ground)
+    k = max(1, int(round(group * n)))
+    mid = (n - k) // 2
+    c1, c2, c3 = ground[:k].mean(axis=0), ground[mid:mid + k].mean(axis=0), ground[-k:].mean(axis=0)
+    if np.linalg.norm(c3 - c1) < min_span_m:
+        return 0.0
+    return menger_curvature(c1, c2, c3)
+
+
+def perceive(image: np.ndarray, cfg: PerceptionConfig, ground_from_pixel: np.ndarray) -> Perception:
+    """Find the line in a camera image: five path points, e_m and c_path (module docstring).
+
+    ``ground_from_pixel`` is ``lsacpid.sim.camera.ground_from_pixel(cam)`` for the camera that
+    took the image. Never raises for image content; "no line" is ``found=False``."""
+    gray = to_gray(image)
+    height, width = gray.shape
+    dark, t = binarise(gray, cfg)
+    if not dark.any():
+        return not_found("no dark pixels", t)
+    offsets, starts, ends = row_runs(dark, cfg.min_run_px)
+    row = height - 1
+    reason = "no single-run row"
+    while row >= 0:
+        # seed scan: the first row (bottom-up) holding exactly one run of plausible width
+        while row >= 0:
+            i = offsets[row]
+            if offsets[row + 1] - i == 1 and cfg.min_seed_px <= ends[i] - starts[i] <= cfg.max_seed_px:
+                break
+            row -= 1
+        if row < 0:
+            break
+        i = offsets[row]
+        us, vs, region = _grow(row, starts[i], ends[i], offsets, starts, ends, width, cfg)
+        if vs[0] - vs[-1] + 1 >= cfg.min_rows:
+            seed_points = np.column_stack([us, vs]).astype(float)
+            points_px = five_points(us, vs)
+            points = normalise(points_px, width, height)
+            return Perception(
+                found=True,
+                reason="",
+                points_px=points_px,
+                points=points,
+                e_m=float(points[0, 0]),
+                c_path=path_curvature(seed_points, ground_from_pixel, width, height, cfg.min_span_m, cfg.curvature_group),
+                seed=seed_points[0].copy(),
+                seed_points=seed_points,
+                region=np.array(region, dtype=int),
+                threshold=t,
+            )
+        reason = "grown region too short"
+        row = vs[-1] - 1  # a stain: resume the seed scan above it
+    return not_found(reason, t)
+
+
+def robot_curvature(v: float, w: float, v_min: float = 0.05) -> float:
+    """c_robot = w / v in 1/m (positive = turning left), defined near v = 0: |v| is clipped to
+    at least ``v_min`` (keeping the sign of v, +1 for v = 0), so turning on the spot gives a
+    large but finite curvature of the turn's sign rather than a division by zero."""
+    sign = -1.0 if v < 0 else 1.0
+    return float(w) / (sign * max(abs(float(v)), v_min))
+
+
+def draw_perception(image: np.ndarray, p: Perception, scale: int) -> np.ndarray:
+    """BGR picture of a perception result, upscaled ``scale`` times: the grown region tinted
+    green, the seed points as a thin red trail, the seed as a red ring, points 1..5 in blue."""
+    gray = to_gray(image)
+    big = cv2.resize(gray, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
+    out = cv2.cvtColor(big, cv2.COLOR_GRAY2BGR)
+    if not p.found:
+        cv2.putText(out, p.reason, (5, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 255), 1)
+        return out
+    mask = np.zeros(gray.shape, bool)
+    for v, a, b in p.region:
+        mask[v, max(a, 0):b] = True
+    big_mask = cv2.resize(mask.astype(np.uint8), None, fx=scale, fy=scale,
+                          interpolation=cv2.INTER_NEAREST).astype(bool)
+    out[big_mask] = (0.5 * out[big_mask] + 0.5 * np.array([0, 200, 0])).astype(np.uint8)
+
+    def px(uv: np.ndarray) -> tuple[int, int]:
+        return int(round((uv[0] + 0.5) * scale)), int(round((uv[1] + 0.5) * scale))
+
+    trail = np.array([px(q) for q in p.seed_points], np.int32).reshape(-1, 1, 2)
+    cv2.polylines(out, [trail], False, (0, 0, 255), 1)
+    cv2.circle(out, px(p.seed), max(3, scale), (0, 0, 255), 2)
+    for k, q in enumerate(p.points_px, start=1):
+        cv2.circle(out, px(q), max(2, scale // 2), (255, 0, 0), -1)
+        cv2.putText(out, str(k), (px(q)[0] + scale, px(q)[1]), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.4, (255, 0, 0), 1)
+    return out
