@@ -99,3 +99,108 @@ def plot(
 
     for path in plot_paths(paths, out, smooth):
         typer.echo(str(path))
+
+
+# ---- train, test, cross-validate (lsacpid.config, lsacpid.runner)
+
+
+@app.command()
+@user_errors
+def train(
+    overrides: Annotated[
+        Optional[list[str]],
+        typer.Argument(help="Hydra overrides: key=value, group=option (path=path2 algo=sac seed=3 run.name=m2)."),
+    ] = None,
+    config_dir: Annotated[Optional[Path], typer.Option(help="Extra config folder searched after the shipped configs/.")] = None,
+    resume: Annotated[Optional[Path], typer.Option(help="Continue this run folder from its latest checkpoint (overrides: only run.episodes / run.env_steps).")] = None,
+    progress: Annotated[bool, typer.Option(help="Progress bar on stderr.")] = True,
+) -> None:
+    """Train an LSAC-PID agent (Algorithm 1) into runs/<run.name>/: config.yaml, metrics.csv,
+    eval.csv, checkpoints/latest.pt and best.pt."""
+    import torch
+
+    from lsacpid import runner
+    from lsacpid.config import compose, load_run_config
+
+    torch.set_num_threads(1)
+    overrides = list(overrides or [])
+    if resume is not None:
+        if config_dir is not None:
+            raise LsacpidError("--config-dir cannot be combined with --resume (the run folder holds its config)")
+        cfg = load_run_config(resume, overrides)
+        run_dir = resume
+    else:
+        cfg = compose(overrides, None if config_dir is None else str(config_dir))
+        run_dir = Path(cfg.run.out_dir) / cfg.run.name
+    s = runner.train(cfg, run_dir, resume=resume is not None, progress=progress)
+    conv = s["convergence_episode"]
+    typer.echo(
+        f"{run_dir}: {s['episodes']} episodes, {s['env_steps']} steps in {s['wall_s'] / 60:.1f} min; "
+        f"rolling success rate {s['success_rate']:.0%}"
+        + (f", stable from episode {conv}" if conv else "")
+        + f"; results in {run_dir}/ (metrics.csv, eval.csv, checkpoints/)"
+    )
+
+
+def _summary_line(name: str, s: dict) -> str:
+    steps = "-" if s["mean_steps"] != s["mean_steps"] else f"{s['mean_steps']:.0f}"
+    return (f"{name}: {s['successes']}/{s['trials']} success, mean |e_m| {s['mean_abs_em']:.3f}, "
+            f"mean steps {steps}")
+
+
+@app.command()
+@user_errors
+def test(
+    run_dir: Annotated[Path, typer.Argument(help="A run folder written by `lsacpid train`.")],
+    path: Annotated[Optional[str], typer.Option(help="Path name (configs/paths/) or YAML file; default: the training path.")] = None,
+    episodes: Annotated[int, typer.Option(help="Seeded trials of the deterministic policy.")] = 20,
+    seed: Annotated[int, typer.Option(help="Seed of the trials' start perturbations and noise.")] = 0,
+    force: Annotated[bool, typer.Option(help="Replace an existing test CSV of another model or trial set.")] = False,
+) -> None:
+    """Test a trained policy: N seeded trials, per-trial CSV RUN_DIR/test_<path>.csv and a summary
+    line (successes, mean |e_m|, mean steps of the successful laps)."""
+    import torch
+
+    from lsacpid import runner
+
+    torch.set_num_threads(1)
+    summary, out, cached = runner.test_run(run_dir, path, episodes, seed, force)
+    typer.echo(_summary_line(out.stem.removeprefix("test_"), summary) + f" ({out}{', cached' if cached else ''})")
+
+
+@app.command("cross-validate")
+@user_errors
+def cross_validate(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Run folders (Model 1, 2, ...).")],
+    paths: Annotated[str, typer.Option(help="Comma-separated path names or YAML files.")] = "path1,path2,path3",
+    episodes: Annotated[int, typer.Option(help="Trials per model and path.")] = 20,
+    seed: Annotated[int, typer.Option(help="Seed of the trials.")] = 0,
+    out: Annotated[Path, typer.Option(help="Output stem: writes OUT.csv and OUT.md.")] = Path("runs/cross_validation"),
+    force: Annotated[bool, typer.Option(help="Replace existing test CSVs of another model or trial set.")] = False,
+) -> None:
+    """Test every model on every path (cached per run as test_<path>.csv) and write the model x
+    path success-rate matrix as CSV and as markdown (the paper's Tables 2 and 3)."""
+    import torch
+
+    from lsacpid import runner
+
+    torch.set_num_threads(1)
+    path_list = [p.strip() for p in paths.split(",") if p.strip()]
+    if not path_list:
+        raise LsacpidError("--paths is empty")
+    labels = [runner.model_label(d, i + 1) for i, d in enumerate(run_dirs)]
+    results, rows = [], []
+    for label, run_dir in zip(labels, run_dirs):
+        row = []
+        for p in path_list:
+            summary, test_csv, _ = runner.test_run(run_dir, p, episodes, seed, force)
+            typer.echo(f"{label}, " + _summary_line(Path(p).stem, summary))
+            row.append(summary)
+            rows.append({"model": label, "run_dir": str(run_dir), "path": Path(p).stem, **summary})
+        results.append(row)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    csv_path, md_path = out.with_suffix(".csv"), out.with_suffix(".md")
+    runner.write_csv(csv_path, ("model", "run_dir", "path", "trials", "successes", "success_rate",
+                                "mean_abs_em", "mean_steps"), rows)
+    md_path.write_text(runner.cross_validation_tables(labels, path_list, results))
+    typer.echo(md_path.read_text() + f"\nwritten: {csv_path}, {md_path}")

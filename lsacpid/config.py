@@ -12,8 +12,9 @@ Layout of the composed config (``configs/config.yaml`` holds the defaults list):
 - ``algo`` (group ``configs/algo/``): the agent's ``LSACConfig`` fields plus ``name`` and
   ``lam`` (λ of the Lyapunov shaping). ``algo.gamma`` is also the shaping's γ, so that the
   shaping stays potential-based; ``reward`` therefore has no ``lam``/``gamma`` of its own.
-- ``robot``, ``sim`` (groups), ``camera``, ``perception``, ``control``, ``reward``, ``env``: one
-  node per module dataclass.
+- ``robot`` (group ``configs/robot/``, with the camera mount as ``robot.camera``), ``sim``
+  (group ``configs/sim/``), ``perception``, ``control``, ``reward``, ``env`` (the episode limits,
+  failure tests, start perturbation and sensor noise): one node per module dataclass.
 - ``path``: a plain string, a name under ``configs/paths/`` or a YAML file anywhere, resolved by
   ``lsacpid.track.load_path``. DESIGN.md puts ``path`` in the defaults list; a Hydra group can
   only select files inside the search path, so a plain key is used instead (same command line:
@@ -42,9 +43,12 @@ from omegaconf.errors import OmegaConfBaseException
 
 from lsacpid.agent.lsac import LSACConfig
 from lsacpid.control import ControlConfig
+from lsacpid.env import EnvConfig, EpisodeConfig
 from lsacpid.errors import ConfigError
 from lsacpid.perception import PerceptionConfig
 from lsacpid.reward import RewardConfig
+from lsacpid.sim import RobotConfig, SimConfig
+from lsacpid.track import load_path, resolve_path_file
 
 #: The shipped config folder (``configs/`` at the repository root).
 CONFIGS_DIR = Path(__file__).resolve().parent.parent / "configs"
@@ -109,6 +113,9 @@ class Config:
     seed: int = 0
     run: RunConfig = field(default_factory=RunConfig)
     algo: Any = field(default_factory=AlgoConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    env: EpisodeConfig = field(default_factory=EpisodeConfig)
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     reward: Any = field(default_factory=RewardNode)
@@ -155,6 +162,13 @@ def validate(raw: DictConfig | dict) -> Config:
     except ConfigError as exc:
         raise ConfigError(str(exc).replace("agent.", "algo.", 1)) from None
     assert isinstance(cfg, Config)
+    if cfg.algo.lam < 0:
+        raise ConfigError(f"algo.lam must be >= 0, got {cfg.algo.lam}")
+    if Path(cfg.path).suffix in (".yaml", ".yml"):  # a file: stored absolute in the run folder
+        cfg.path = str(resolve_path_file(cfg.path).resolve())
+    load_path(cfg.path)  # unknown name, malformed or open-loop path: ConfigError now
+    cfg.robot.validate()
+    cfg.sim.validate()
     agent_config(cfg)
     reward_config(cfg)
     if not cfg.run.name:
@@ -200,6 +214,13 @@ def agent_config(cfg: Config) -> LSACConfig:
         return LSACConfig(**values)
     except ConfigError as exc:
         raise ConfigError(str(exc).replace("agent.", "algo.", 1)) from None
+
+
+def env_config(cfg: Config) -> EnvConfig:
+    """The environment's ``EnvConfig`` (the camera is ``robot.camera``, λ and γ from ``algo``)."""
+    return EnvConfig(path=cfg.path, sim=cfg.sim, robot=cfg.robot, camera=cfg.robot.camera,
+                     perception=cfg.perception, control=cfg.control, reward=reward_config(cfg),
+                     episode=cfg.env)
 
 
 def reward_config(cfg: Config) -> RewardConfig:

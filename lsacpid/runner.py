@@ -1,0 +1,471 @@
+"""Training and evaluation loops, run folders, metrics CSV, checkpoints and exact resume.
+
+Run folder (``runs/<name>/``)::
+
+    config.yaml              the resolved config (``lsacpid.config.to_yaml``)
+    metrics.csv              one row per training episode (columns: ``METRICS_COLUMNS``)
+    eval.csv                 one row per periodic deterministic evaluation
+    checkpoints/latest.pt    full training state at an episode boundary (agent + replay buffer
+                             + RNG states + runner counters), written atomically
+    checkpoints/best.pt      the agent (no buffer) of the best evaluation so far
+    test_<path>.csv          per-trial results of ``lsacpid test`` (``evaluate``)
+
+Training is the paper's Algorithm 1 (act, step, store R^lyap, one gradient step per
+environment step, as scheduled by the agent) with a budget in episodes and/or environment
+steps, checked at episode ends.
+
+Exact resume. Every training episode's reset is seeded from ``(seed, episode)`` alone, the agent's
+generators and replay buffer are part of the checkpoint, and checkpoints are taken only at
+episode boundaries; evaluations use their own seeds and the deterministic policy, so they
+consume no training randomness. Resuming therefore replays exactly the episodes after the
+checkpoint: ``metrics.csv`` is cut back to the checkpoint's episode (rows written after it, e.g.
+before a ``kill -9``, are dropped and re-created identically) and training continues. Only
+``wall_s`` differs from an uninterrupted run. A resume may raise the budget (``run.episodes``,
+``run.env_steps``) but change nothing else.
+
+A run folder is never overwritten: training into an existing non-empty folder without
+``resume`` is a ``ConfigError``.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import os
+import tempfile
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from lsacpid.agent.lsac import LSAC, read_checkpoint
+from lsacpid.config import Config, agent_config, env_config, load_run_config, to_yaml, validate
+from lsacpid.env import LineFollowEnv
+from lsacpid.errors import CheckpointError, ConfigError
+from lsacpid.metrics import METRICS_COLUMNS, SUCCESS_WINDOW, convergence_episode, rolling_success_rate
+
+RUN_FORMAT = "lsacpid-run-1"
+EVAL_COLUMNS = ("episode", "env_steps", "trials", "successes", "success_rate", "mean_abs_em",
+                "mean_steps", "return_raw")
+TEST_COLUMNS = ("trial", "seed", "success", "fail_reason", "steps", "distance_m", "mean_speed",
+                "mean_abs_em", "return_shaped", "return_raw")
+#: Keys a resume may change (the budget); anything else must equal the stored config.
+RESUMABLE_KEYS = ("episodes", "env_steps")
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+# independent seed streams per purpose
+_TRAIN, _EVAL, _TEST = 0, 1, 2
+
+
+def episode_seed(seed: int, stream: int, index: int) -> int:
+    """A reset seed that depends only on (run seed, purpose, episode/trial index)."""
+    return int(np.random.SeedSequence([seed, stream, index]).generate_state(1)[0])
+
+
+# ---------------------------------------------------------------------------- episodes
+def run_episode(env: LineFollowEnv, agent: LSAC, seed: int, *, learn: bool) -> dict[str, Any]:
+    """One episode from ``env.reset(seed=seed)``. ``learn``: stochastic policy, transitions
+    stored and learned from (Algorithm 1); else the deterministic policy, nothing stored."""
+    obs, _ = env.reset(seed=seed)
+    losses: dict[str, list[float]] = {}
+    done = False
+    while not done:
+        action = agent.act(obs, deterministic=not learn)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        if learn:
+            out = agent.observe(obs, action, float(reward), next_obs, bool(terminated))
+            for key, value in (out or {}).items():
+                losses.setdefault(key, []).append(value)
+        obs, done = next_obs, terminated or truncated
+    return {
+        "success": bool(info["success"]),
+        "fail_reason": str(info["fail_reason"]),
+        "steps": int(info["steps"]),
+        "distance_m": float(info["distance"]),
+        "mean_speed": float(info["mean_speed"]),
+        "mean_abs_em": float(info["mean_abs_em"]),
+        "return_shaped": float(info["return_stored"]),
+        "return_raw": float(info["return_raw"]),
+        **{k: float(np.mean(v)) for k, v in losses.items()},
+    }
+
+
+def evaluate(env: LineFollowEnv, agent: LSAC, episodes: int, seed: int, stream: int = _TEST) -> list[dict]:
+    """``episodes`` seeded trials of the deterministic policy; one row (``TEST_COLUMNS``) each."""
+    rows = []
+    for i in range(episodes):
+        s = episode_seed(seed, stream, i)
+        rows.append({"trial": i + 1, "seed": s, **run_episode(env, agent, s, learn=False)})
+    return rows
+
+
+def summarize(rows: list[dict]) -> dict[str, float]:
+    """Successes, success rate, mean |e_m| over all trials, mean steps of the successful ones."""
+    n = len(rows)
+    ok = [r for r in rows if r["success"]]
+    return {
+        "trials": n,
+        "successes": len(ok),
+        "success_rate": len(ok) / n if n else math.nan,
+        "mean_abs_em": float(np.mean([r["mean_abs_em"] for r in rows])) if n else math.nan,
+        "mean_steps": float(np.mean([r["steps"] for r in ok])) if ok else math.nan,
+        "return_raw": float(np.mean([r["return_raw"] for r in rows])) if n else math.nan,
+    }
+
+
+# ---------------------------------------------------------------------------- training
+def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: bool = True) -> dict:
+    """Train into ``run_dir`` (Algorithm 1) until the budget is spent; return a summary.
+
+    ``resume``: continue the run in ``run_dir`` from its latest checkpoint (see module doc);
+    ``cfg`` may differ from the stored config only in the budget."""
+    run_dir = Path(run_dir)
+    torch.set_num_threads(cfg.run.torch_threads)
+    ckpt_dir = run_dir / "checkpoints"
+    latest = ckpt_dir / "latest.pt"
+    state: dict[str, Any] | None = None
+    if resume:
+        cfg = _resume_config(cfg, run_dir)
+        if latest.exists():
+            state = _read_run_checkpoint(latest)
+    elif run_dir.exists() and any(run_dir.iterdir()):
+        raise ConfigError(f"run folder {run_dir} already exists; continue it with --resume {run_dir} "
+                          "or choose another run.name")
+
+    env = LineFollowEnv(env_config(cfg))
+    agent = LSAC(env.observation_space.shape[0], env.action_space.shape[0], agent_config(cfg), cfg.seed)
+    episode, env_steps, wall0, successes, best = 0, 0, 0.0, [], None
+    if state is not None:
+        agent.load_state_dict(state["agent"])
+        episode, env_steps, wall0 = int(state["episode"]), int(state["env_steps"]), float(state["wall_s"])
+        successes = [bool(x) for x in state["successes"]]
+        best = None if state["best"] is None else tuple(state["best"])
+
+    # nothing on disk changes before the config and checkpoint have been read and checked
+    run_dir.mkdir(parents=True, exist_ok=True)
+    metrics_csv, eval_csv = run_dir / "metrics.csv", run_dir / "eval.csv"
+    _atomic_write_text(run_dir / "config.yaml", to_yaml(cfg))  # on resume: the raised budget
+    _truncate_csv(metrics_csv, METRICS_COLUMNS, episode)
+    _truncate_csv(eval_csv, EVAL_COLUMNS, episode)
+
+    rc = cfg.run
+    t0 = time.perf_counter()
+    bar = _ProgressBar(rc, episode, env_steps) if progress else None
+    try:
+        with open(metrics_csv, "a", newline="") as mf, open(eval_csv, "a", newline="") as ef:
+            metrics_w = csv.DictWriter(mf, METRICS_COLUMNS, extrasaction="ignore")
+            eval_w = csv.DictWriter(ef, EVAL_COLUMNS)
+            while not _budget_spent(rc, episode, env_steps):
+                episode += 1
+                t_ep = time.perf_counter()
+                row = run_episode(env, agent, episode_seed(cfg.seed, _TRAIN, episode), learn=True)
+                env_steps += row["steps"]
+                successes.append(row["success"])
+                rate = float(rolling_success_rate(np.array(successes), SUCCESS_WINDOW)[-1])
+                wall = wall0 + time.perf_counter() - t0
+                metrics_w.writerow(_metrics_row(row, episode, env_steps, wall, rate))
+                _sync(mf)
+                if rc.eval_every and episode % rc.eval_every == 0:
+                    result = summarize(evaluate(env, agent, rc.eval_episodes, cfg.seed, _EVAL))
+                    eval_w.writerow(_fmt({"episode": episode, "env_steps": env_steps, **result}))
+                    _sync(ef)
+                    score = (result["success_rate"], -result["mean_abs_em"])
+                    if best is None or score > best:
+                        best = score
+                        agent.save(ckpt_dir / "best.pt", include_buffer=False)
+                if episode % rc.checkpoint_every == 0 or _budget_spent(rc, episode, env_steps):
+                    _save_run_checkpoint(latest, agent, episode, env_steps,
+                                         wall0 + time.perf_counter() - t0, successes, best)
+                if bar is not None:
+                    bar.update(episode, env_steps, rate, row["steps"] / max(time.perf_counter() - t_ep, 1e-9))
+    finally:
+        if bar is not None:
+            bar.close()
+        env.close()
+    conv = convergence_episode(np.array(successes, dtype=float))
+    return {
+        "run_dir": str(run_dir),
+        "episodes": episode,
+        "env_steps": env_steps,
+        "wall_s": wall0 + time.perf_counter() - t0,
+        "success_rate": float(rolling_success_rate(np.array(successes), SUCCESS_WINDOW)[-1]) if successes else math.nan,
+        "convergence_episode": conv,
+        "best_eval": None if best is None else {"success_rate": best[0], "mean_abs_em": -best[1]},
+    }
+
+
+def _budget_spent(rc, episode: int, env_steps: int) -> bool:
+    return (rc.episodes > 0 and episode >= rc.episodes) or (rc.env_steps > 0 and env_steps >= rc.env_steps)
+
+
+def _metrics_row(row: dict, episode: int, env_steps: int, wall: float, rate: float) -> dict:
+    out = {
+        **row,
+        "episode": episode,
+        "env_steps": env_steps,
+        "wall_s": round(wall, 3),
+        "success_rate": rate,
+        "loss_q": row.get("q"),
+        "loss_v": row.get("v"),
+        "loss_pi": row.get("pi"),
+    }
+    return _fmt(out)
+
+
+def _fmt(row: dict) -> dict:
+    """CSV cells: None/NaN as empty (read back as NaN), bools as 0/1, floats with repr precision."""
+    out = {}
+    for k, v in row.items():
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            out[k] = ""
+        elif isinstance(v, (bool, np.bool_)):
+            out[k] = int(v)
+        else:
+            out[k] = v
+    return out
+
+
+def _resume_config(cfg: Config, run_dir: Path) -> Config:
+    """The stored config of ``run_dir`` with ``cfg``'s budget; ``ConfigError`` if anything else
+    differs or the folder is not a run."""
+    stored = load_run_config(run_dir)
+    a, b = dataclasses.asdict(stored), dataclasses.asdict(cfg)
+    for key in RESUMABLE_KEYS:
+        a["run"][key] = b["run"][key]
+    b["run"]["name"] = a["run"]["name"]
+    b["run"]["out_dir"] = a["run"]["out_dir"]
+    diff = _first_difference(a, b)
+    if diff is not None:
+        raise ConfigError(f"cannot change {diff} when resuming {run_dir} (only run.episodes, run.env_steps)")
+    return validate(a)
+
+
+def _first_difference(a: Any, b: Any, prefix: str = "") -> str | None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            d = _first_difference(a.get(key), b.get(key), f"{prefix}{key}.")
+            if d is not None:
+                return d
+        return None
+    return None if a == b else prefix.rstrip(".")
+
+
+# ---------------------------------------------------------------------------- checkpoints
+def _save_run_checkpoint(path: Path, agent: LSAC, episode: int, env_steps: int, wall: float,
+                         successes: list[bool], best: tuple | None) -> None:
+    state = {
+        "format": RUN_FORMAT,
+        "episode": episode,
+        "env_steps": env_steps,
+        "wall_s": wall,
+        "successes": [int(s) for s in successes],
+        "best": None if best is None else [float(x) for x in best],
+        "agent": agent.state_dict(include_buffer=True),
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = _tmp_beside(path)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(state, f)
+            _sync(f)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _read_run_checkpoint(path: Path) -> dict:
+    """A run checkpoint (``weights_only`` load); ``CheckpointError`` if unusable."""
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for a damaged file
+        first = (str(exc).strip().splitlines() or [""])[0][:200]
+        raise CheckpointError(f"checkpoint {path} is corrupt or unreadable ({type(exc).__name__}: {first})") from None
+    if not isinstance(state, dict) or state.get("format") != RUN_FORMAT:
+        raise CheckpointError(f"{path} is not an lsacpid run checkpoint")
+    return state
+
+
+def load_agent(cfg: Config, run_dir: str | Path, obs_dim: int, act_dim: int) -> tuple[LSAC, Path]:
+    """The trained agent of a run: ``best.pt`` if an evaluation wrote one, else ``latest.pt``."""
+    ckpt_dir = Path(run_dir) / "checkpoints"
+    best, latest = ckpt_dir / "best.pt", ckpt_dir / "latest.pt"
+    acfg = dataclasses.replace(agent_config(cfg), buffer_size=agent_config(cfg).batch_size, device="cpu")
+    agent = LSAC(obs_dim, act_dim, acfg, cfg.seed)
+    if best.exists():
+        sd, used = read_checkpoint(best), best
+    elif latest.exists():
+        sd, used = _read_run_checkpoint(latest)["agent"], latest
+    else:
+        raise CheckpointError(f"{run_dir} has no checkpoint (checkpoints/best.pt or latest.pt)")
+    agent.load_state_dict({**sd, "buffer": None})
+    return agent, used
+
+
+# ---------------------------------------------------------------------------- test, cross-validation
+def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20, seed: int = 0,
+             force: bool = False) -> tuple[dict, Path, bool]:
+    """Test a run's trained policy on ``path`` (default: its training path): ``episodes`` seeded
+    trials of the deterministic policy, written to ``RUN_DIR/test_<path>.csv``.
+
+    Returns (summary, csv path, cached). An existing CSV of the same model, trials and seed is
+    reused (``cached``); one of another model or trial set is only replaced with ``force``."""
+    if episodes < 1:
+        raise ConfigError(f"--episodes must be >= 1, got {episodes}")
+    run_dir = Path(run_dir)
+    cfg = load_run_config(run_dir)
+    if path is not None:
+        cfg = validate({**dataclasses.asdict(cfg), "path": path})
+    torch.set_num_threads(cfg.run.torch_threads)
+    env = LineFollowEnv(env_config(cfg))
+    try:
+        agent, used = load_agent(cfg, run_dir, env.observation_space.shape[0], env.action_space.shape[0])
+        model = f"{used.name}@{agent.updates}"
+        out = run_dir / f"test_{Path(cfg.path).stem}.csv"
+        seeds = [episode_seed(seed, _TEST, i) for i in range(episodes)]
+        old = _read_test_csv(out)
+        if old is not None and [r["model"] for r in old] == [model] * episodes and \
+                [int(r["seed"]) for r in old] == seeds:
+            return summarize(old), out, True
+        if old is not None and not force:
+            raise ConfigError(f"{out} holds another test (model, trials or seed); pass --force to replace it")
+        rows = [{**r, "model": model} for r in evaluate(env, agent, episodes, seed, _TEST)]
+    finally:
+        env.close()
+    write_csv(out, TEST_COLUMNS + ("model",), rows)
+    return summarize(rows), out, False
+
+
+def _read_test_csv(path: Path) -> list[dict] | None:
+    if not path.exists():
+        return None
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    try:
+        return [{**r, "success": int(r["success"]), "steps": int(r["steps"]),
+                 "mean_abs_em": float(r["mean_abs_em"]), "return_raw": float(r["return_raw"])}
+                for r in rows]
+    except (KeyError, TypeError, ValueError):
+        return []  # not ours to reuse; replaced only with force
+
+
+def model_label(run_dir: Path, index: int) -> str:
+    """"Model i (trained on <path>)": i from a training path named path<i>, else the position."""
+    cfg = load_run_config(run_dir)
+    stem = Path(cfg.path).stem
+    digits = stem.removeprefix("path")
+    number = digits if digits.isdigit() else str(index)
+    return f"Model {number} (trained on {stem})"
+
+
+def cross_validation_tables(labels: list[str], paths: list[str], results: list[list[dict]]) -> str:
+    """Markdown: the model x path matrix of success rates, then the paper's Tables 2/3 layout
+    (Model, Path, Testing number, Success number)."""
+    names = [Path(p).stem for p in paths]
+    lines = ["| Model | " + " | ".join(f"Path {n.removeprefix('path')}" if n.startswith("path") else n
+                                       for n in names) + " |",
+             "|---|" + "---|" * len(names)]
+    for label, row in zip(labels, results):
+        cells = [f"{r['successes']}/{r['trials']} ({r['success_rate']:.0%})" for r in row]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += ["", "| Model | Path | Testing number | Success number |", "|---|---|---|---|"]
+    for label, row in zip(labels, results):
+        for n, r in zip(names, row):
+            lines.append(f"| {label.split(' (')[0]} | {n} | {r['trials']} | {r['successes']} |")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------- files
+def _sync(f) -> None:
+    f.flush()
+    os.fsync(f.fileno())
+
+
+def _tmp_beside(path: Path) -> tuple[int, str]:
+    """A temporary file in ``path``'s folder (for an atomic ``os.replace``), with the
+    permissions a plain ``open`` would give (mkstemp makes it private)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.chmod(tmp, 0o666 & ~_UMASK)
+    return fd, tmp
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    fd, tmp = _tmp_beside(path)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            _sync(f)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _truncate_csv(path: Path, columns: Iterable[str], episode: int) -> None:
+    """Rewrite ``path`` (atomically) with its header and the rows of episodes <= ``episode``;
+    a partial last line (a write cut by a kill) is dropped."""
+    columns = list(columns)
+    rows: list[dict] = []
+    if path.exists() and episode > 0:
+        with open(path, newline="") as f:
+            for r in csv.DictReader(f):
+                try:
+                    ok = int(r["episode"]) <= episode and None not in r.values()
+                except (TypeError, ValueError):
+                    ok = False
+                if ok:
+                    rows.append(r)
+    fd, tmp = _tmp_beside(path)
+    with os.fdopen(fd, "w", newline="") as f:
+        w = csv.DictWriter(f, columns)
+        w.writeheader()
+        w.writerows(rows)
+        _sync(f)
+    os.replace(tmp, path)
+
+
+def write_csv(path: Path, columns: Iterable[str], rows: list[dict]) -> None:
+    """Write rows atomically (used for test and cross-validation results)."""
+    fd, tmp = _tmp_beside(path)
+    with os.fdopen(fd, "w", newline="") as f:
+        w = csv.DictWriter(f, list(columns), extrasaction="ignore")
+        w.writeheader()
+        w.writerows(_fmt(r) for r in rows)
+        _sync(f)
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------- progress
+class _ProgressBar:
+    """A rich progress bar on stderr: episode, rolling success rate, steps/s, ETA."""
+
+    def __init__(self, rc, episode: int, env_steps: int):
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self.by_steps = rc.episodes == 0
+        total = rc.env_steps if self.by_steps else rc.episodes
+        self.progress = Progress(
+            TextColumn("episode {task.fields[episode]}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("success {task.fields[rate]}"),
+            TextColumn("{task.fields[sps]} steps/s"),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+        )
+        self.progress.start()
+        self.task = self.progress.add_task("train", total=total, completed=env_steps if self.by_steps else episode,
+                                           episode=episode, rate="-", sps="-")
+
+    def update(self, episode: int, env_steps: int, rate: float, sps: float) -> None:
+        self.progress.update(self.task, completed=env_steps if self.by_steps else episode,
+                             episode=episode, rate=f"{rate:.0%}", sps=f"{sps:.0f}")
+
+    def close(self) -> None:
+        self.progress.stop()
