@@ -127,14 +127,15 @@ class Track:
         self._seg_s0 = np.array([seg.s0 for seg in self.segments])
         n = max(int(math.ceil(self.length / SAMPLE_SPACING)), 8)
         self.s = np.linspace(0.0, self.length, n + 1)
-        self.centreline, self.headings = self._sample(self.s)
+        self.centreline, self.headings = self.sample(self.s)
         # segment i of the polyline joins sample i to sample i+1 (the last sample is the start)
         self._a = self.centreline[:-1]
         self._d = np.diff(self.centreline, axis=0)
         self._dd = np.einsum("ij,ij->i", self._d, self._d)
 
     # -- geometry along the path ---------------------------------------------------------
-    def _sample(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Exact centre-line points (N, 2) and headings (N,) at arc lengths ``s`` in [0, length]."""
         s = np.asarray(s, dtype=float)
         idx = np.clip(np.searchsorted(self._seg_s0, s, side="right") - 1, 0, len(self.segments) - 1)
         xy = np.empty((len(s), 2))
@@ -148,7 +149,7 @@ class Track:
 
     def point_at(self, s: float) -> tuple[float, float, float]:
         """Centre-line point and direction (x, y, heading rad) at arc length ``s`` (wrapped)."""
-        xy, h = self._sample(np.array([s % self.length]))
+        xy, h = self.sample(np.array([s % self.length]))
         return float(xy[0, 0]), float(xy[0, 1]), float(h[0])
 
     def curvature_at(self, s: float) -> float:
@@ -426,7 +427,7 @@ def draw_texture(
         if it.type == "gap":
             # paint the background over that stretch, a little wider than the line, square ends
             s = it.at + np.linspace(0.0, it.length, max(int(it.length / SAMPLE_SPACING) + 2, 2))
-            xy, hd = track._sample(s % track.length)
+            xy, hd = track.sample(s % track.length)
             n = np.column_stack([-np.sin(hd), np.cos(hd)]) * (line_width / 2 + 2 * m_per_px)
             strip = np.round(tex.to_px(np.vstack([xy + n, (xy - n)[::-1]])) * scale).astype(np.int32)
             cv2.fillPoly(tex.image, [strip], int(background_gray), cv2.LINE_AA, shift)

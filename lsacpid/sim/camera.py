@@ -1,7 +1,9 @@
-"""Front camera model: mount, pinhole intrinsics, ground-plane homography.
+"""Front camera model: mount, pinhole intrinsics, ground-plane homography, and the renderer.
 
-Pure geometry (numpy only) shared by the renderer and by perception, so that the image the
+The geometry (numpy only) is shared by the renderer and by perception, so that the image the
 simulator draws and the inverse perspective mapping perception applies are the same camera.
+``GroundRenderer`` draws that camera's view of the textured ground with PyBullet's
+``ER_TINY_RENDERER``; its view and projection matrices are built from the same geometry.
 
 Conventions
 - Robot frame: x forward, y left, z up; origin on the ground under the base centre.
@@ -13,9 +15,15 @@ Conventions
 
 from __future__ import annotations
 
+import math
+import os
+import tempfile
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
+import pybullet as p
+from pybullet_utils import bullet_client
 
 
 @dataclass
@@ -85,3 +93,85 @@ def project_ground_points(cam: CameraConfig, pts_robot: np.ndarray) -> tuple[np.
         & (uv[:, 1] >= -0.5) & (uv[:, 1] <= cam.height - 0.5)
     )
     return uv, inside
+
+
+# -- rendering -------------------------------------------------------------------------------
+def view_matrix(cam: CameraConfig, x: float, y: float, yaw: float) -> np.ndarray:
+    """OpenGL view matrix (4x4, world -> eye; eye x right, y up, looking down -z) of the camera
+    on a robot at planar pose (x, y, yaw)."""
+    c, r = mount_pose(cam)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    centre = np.array([x, y, 0.0]) + rz @ c
+    axes = rz @ r  # columns: camera right, down, forward in the world
+    gl = np.column_stack([axes[:, 0], -axes[:, 1], -axes[:, 2]])  # right, up, backward
+    m = np.eye(4)
+    m[:3, :3] = gl.T
+    m[:3, 3] = -gl.T @ centre
+    return m
+
+
+def projection_matrix(cam: CameraConfig) -> np.ndarray:
+    """OpenGL projection (4x4) for the vertical FOV and W/H aspect of ``intrinsics``.
+
+    TinyRenderer samples pixel (u, v) at viewport corner coordinates rather than pixel centres,
+    which shifts its image by half a pixel (+0.5 in u, -0.5 in v, measured); the off-axis terms
+    move the frustum by that half pixel so the rendered image matches ``intrinsics``."""
+    f = 1.0 / math.tan(math.radians(cam.fov_deg) / 2.0)
+    n, fa = cam.near, cam.far
+    return np.array(
+        [
+            [f * cam.height / cam.width, 0.0, 1.0 / cam.width, 0.0],
+            [0.0, f, 1.0 / cam.height, 0.0],
+            [0.0, 0.0, (fa + n) / (n - fa), 2.0 * fa * n / (n - fa)],
+            [0.0, 0.0, -1.0, 0.0],
+        ]
+    )
+
+
+class GroundRenderer:
+    """Renders the camera view of a textured ground plane in its own PyBullet DIRECT client.
+
+    The client holds nothing but one textured quad covering the texture's extent (the robot lives
+    in the physics client), so rendering costs only the ground's pixels. Lighting is ambient
+    only, so a texture gray level g renders as g; outside the quad the renderer's clear colour
+    (white) shows. ``render`` returns an (H, W) uint8 grayscale image, row 0 at the top."""
+
+    def __init__(self, texture, cam: CameraConfig) -> None:
+        """``texture``: an ``lsacpid.track.Texture`` (grayscale image + placement)."""
+        self.cam = cam
+        self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
+        fd, tmp = tempfile.mkstemp(suffix=".bmp", prefix="lsacpid_ground_")
+        os.close(fd)
+        try:
+            cv2.imwrite(tmp, cv2.cvtColor(texture.image, cv2.COLOR_GRAY2BGR))
+            tex_id = self.client.loadTexture(tmp)
+        finally:
+            os.unlink(tmp)
+        x0, x1, y0, y1 = texture.extent
+        # PyBullet/TinyRenderer texture coordinates: v = 0 is the image's bottom row
+        verts = [[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]]
+        uvs = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        vis = self.client.createVisualShape(
+            p.GEOM_MESH, vertices=verts, indices=[0, 1, 2, 0, 2, 3], uvs=uvs, normals=[[0.0, 0.0, 1.0]] * 4
+        )
+        body = self.client.createMultiBody(0, -1, vis)
+        self.client.changeVisualShape(body, -1, textureUniqueId=tex_id, rgbaColor=[1, 1, 1, 1])
+        self._proj = projection_matrix(cam).T.ravel().tolist()  # PyBullet wants column-major
+
+    def render(self, x: float, y: float, yaw: float) -> np.ndarray:
+        """The camera image of a robot at planar pose (x, y, yaw): (H, W) uint8 grayscale."""
+        view = view_matrix(self.cam, x, y, yaw).T.ravel().tolist()
+        _, _, rgba, _, _ = self.client.getCameraImage(
+            self.cam.width, self.cam.height, view, self._proj,
+            lightDirection=[0.0, 0.0, 1.0], lightAmbientCoeff=1.0, lightDiffuseCoeff=0.0,
+            lightSpecularCoeff=0.0, shadow=0,
+            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
+        )
+        return np.ascontiguousarray(np.reshape(rgba, (self.cam.height, self.cam.width, 4))[:, :, 0])
+
+    def close(self) -> None:
+        """Disconnect the render client (idempotent)."""
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None

@@ -1,0 +1,122 @@
+"""Pioneer 3-AT-like skid-steer robot: URDF, (v, omega) -> wheel speeds, measured state.
+
+Skid-steer kinematics: the left and right wheel pairs turn at
+``(v -/+ omega * B / 2) / r`` rad/s with ``B = skid_factor * track_width``; each wheel motor is
+PyBullet ``VELOCITY_CONTROL`` with a torque limit. Turning a skid-steer base scrubs its wheels
+sideways; the wheels get an anisotropic friction (full along the rolling direction,
+``lateral_friction_scale`` of it along the axle) so that, with ``skid_factor = 1``, the measured
+yaw rate follows the command within a few per cent at the paths' speeds (it lags by a few tenths
+of a second), as a real P3-AT's firmware-level velocity loop would.
+
+Pose and velocities are planar: (x, y, yaw) of the base link; forward speed is the base's
+world velocity projected on its heading; yaw rate is the world z angular velocity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pybullet as p
+
+from lsacpid.errors import ConfigError
+from lsacpid.sim.camera import CameraConfig
+
+ASSETS = Path(__file__).resolve().parent.parent / "assets"
+WHEEL_JOINTS = ("front_left_wheel_joint", "front_right_wheel_joint", "rear_left_wheel_joint", "rear_right_wheel_joint")
+
+
+@dataclass
+class RobotConfig:
+    """Robot body, drive and camera (``configs/robot/p3at.yaml``)."""
+
+    urdf: str = "p3at.urdf"  # a file in lsacpid/assets/, or a path
+    wheel_radius: float = 0.111  # m (must match the URDF)
+    track_width: float = 0.40  # m, left-right wheel spacing (must match the URDF)
+    skid_factor: float = 1.0  # effective track = skid_factor * track_width in the kinematics
+    max_wheel_torque: float = 10.0  # N m, each wheel motor's force limit
+    max_wheel_speed: float = 9.0  # rad/s (1.0 m/s at the rim); commands are clipped to it
+    wheel_friction: float = 0.9  # lateral (Coulomb) friction coefficient wheel-ground
+    lateral_friction_scale: float = 0.1  # anisotropic friction along the wheel axle
+    camera: CameraConfig = field(default_factory=CameraConfig)
+
+    def validate(self) -> None:
+        """Raise ``ConfigError`` naming the first out-of-range field."""
+        for key in ("wheel_radius", "track_width", "skid_factor", "max_wheel_torque", "max_wheel_speed", "wheel_friction"):
+            if not getattr(self, key) > 0:
+                raise ConfigError(f"robot.{key}: must be > 0 (got {getattr(self, key)!r})")
+        if not 0 < self.lateral_friction_scale <= 1:
+            raise ConfigError(f"robot.lateral_friction_scale: must be in (0, 1] (got {self.lateral_friction_scale!r})")
+
+    def urdf_path(self) -> Path:
+        """The URDF file: an asset name or a path."""
+        f = Path(self.urdf)
+        f = f if f.is_absolute() or f.exists() else ASSETS / self.urdf
+        if not f.is_file():
+            raise ConfigError(f"robot.urdf: file not found: {self.urdf}")
+        return f
+
+
+def wheel_speeds(v: float, w: float, cfg: RobotConfig) -> tuple[float, float]:
+    """Skid-steer inverse kinematics: (v m/s, omega rad/s) -> (left, right) wheel rad/s,
+    each clipped to +-max_wheel_speed."""
+    half = 0.5 * cfg.skid_factor * cfg.track_width
+    lim = cfg.max_wheel_speed
+    left = (v - w * half) / cfg.wheel_radius
+    right = (v + w * half) / cfg.wheel_radius
+    return max(-lim, min(lim, left)), max(-lim, min(lim, right))
+
+
+class Robot:
+    """The robot body in a physics client."""
+
+    def __init__(self, client, cfg: RobotConfig) -> None:
+        cfg.validate()
+        self.cfg = cfg
+        self.client = client
+        self.body = client.loadURDF(str(cfg.urdf_path()), [0.0, 0.0, 1.0])
+        names = {client.getJointInfo(self.body, j)[1].decode(): j for j in range(client.getNumJoints(self.body))}
+        missing = [n for n in WHEEL_JOINTS if n not in names]
+        if missing:
+            raise ConfigError(f"robot.urdf: {cfg.urdf} lacks joint '{missing[0]}'")
+        self.joints = [names[n] for n in WHEEL_JOINTS]
+        # base-link origin height above the ground (wheel axles) and the COM offset above it
+        self.com_z = client.getDynamicsInfo(self.body, -1)[3][2]
+        for j in self.joints:
+            client.changeDynamics(
+                self.body, j, lateralFriction=cfg.wheel_friction,
+                anisotropicFriction=[1.0, cfg.lateral_friction_scale, 1.0],
+            )
+        self._forces = [cfg.max_wheel_torque] * 4
+
+    def reset(self, x: float, y: float, yaw: float) -> None:
+        """Place the robot at rest with its wheels on the ground at (x, y, yaw)."""
+        c = self.client
+        z = self.cfg.wheel_radius + self.com_z
+        c.resetBasePositionAndOrientation(self.body, [x, y, z], c.getQuaternionFromEuler([0.0, 0.0, yaw]))
+        c.resetBaseVelocity(self.body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        for j in self.joints:
+            c.resetJointState(self.body, j, 0.0, 0.0)
+        self.command(0.0, 0.0)
+
+    def command(self, v: float, w: float) -> None:
+        """Set the wheel motors for (v, omega); they hold until the next command."""
+        left, right = wheel_speeds(v, w, self.cfg)
+        self.client.setJointMotorControlArray(
+            self.body, self.joints, p.VELOCITY_CONTROL,
+            targetVelocities=[left, right, left, right], forces=self._forces,
+        )
+
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, yaw) of the base on the ground plane."""
+        pos, orn = self.client.getBasePositionAndOrientation(self.body)
+        qx, qy, qz, qw = orn
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return pos[0], pos[1], yaw
+
+    def velocity(self) -> tuple[float, float]:
+        """Measured (forward speed m/s, yaw rate rad/s) in the body frame."""
+        lin, ang = self.client.getBaseVelocity(self.body)
+        yaw = self.pose()[2]
+        return lin[0] * math.cos(yaw) + lin[1] * math.sin(yaw), ang[2]

@@ -1,0 +1,90 @@
+"""The simulation facade the environment composes: a robot on a textured path.
+
+``Simulation`` owns two PyBullet ``DIRECT`` clients, both its own (several simulations may live
+in one process): the physics world (ground plane + robot) and the ground renderer (textured quad
+only), so the robot's bodies never cost render time. ``step`` advances one control period.
+The renderer (and its texture) is built on the first ``camera_image`` call, so physics-only
+use (ground-truth drivers, tests) never pays for it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lsacpid.sim.camera import CameraConfig, GroundRenderer
+from lsacpid.sim.robot import Robot, RobotConfig
+from lsacpid.sim.world import SimConfig, World
+from lsacpid.track import Texture, Track, draw_texture
+
+
+class Simulation:
+    """A Pioneer 3-AT-like robot with a front camera on ``track``'s ground texture.
+
+    ``camera_cfg`` defaults to ``robot_cfg.camera`` (the camera is part of the robot config)."""
+
+    def __init__(
+        self,
+        track: Track,
+        sim_cfg: SimConfig | None = None,
+        robot_cfg: RobotConfig | None = None,
+        camera_cfg: CameraConfig | None = None,
+    ) -> None:
+        self.track = track
+        self.sim_cfg = sim_cfg or SimConfig()
+        self.robot_cfg = robot_cfg or RobotConfig()
+        self.camera_cfg = camera_cfg or self.robot_cfg.camera
+        self.world = World(self.sim_cfg)
+        self.renderer: GroundRenderer | None = None  # built on the first camera_image()
+        try:
+            self.robot = Robot(self.world.client, self.robot_cfg)
+        except BaseException:
+            self.close()
+            raise
+        self.reset(track.start_pose)
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the last reset."""
+        return self.world.time
+
+    def reset(self, pose: tuple[float, float, float]) -> None:
+        """Put the robot at rest at ``pose`` = (x, y, yaw rad); restart the clock."""
+        self.robot.reset(*pose)
+        self.world.time = 0.0
+
+    def step(self, v_cmd: float, w_cmd: float) -> None:
+        """Command (v m/s, omega rad/s, + = left) and advance one control period."""
+        self.robot.command(v_cmd, w_cmd)
+        self.world.step()
+
+    def pose(self) -> tuple[float, float, float]:
+        """Robot (x, y, yaw rad) on the ground."""
+        return self.robot.pose()
+
+    def measured_velocity(self) -> tuple[float, float]:
+        """(forward speed m/s, yaw rate rad/s) read back from PyBullet."""
+        return self.robot.velocity()
+
+    def camera_image(self) -> np.ndarray:
+        """The front camera's (H, W) uint8 grayscale frame at the current pose (the ground is
+        gray, so this is any one of the rendered RGB channels)."""
+        if self.renderer is None:
+            self.renderer = GroundRenderer(self.ground_texture(), self.camera_cfg)
+        return self.renderer.render(*self.robot.pose())
+
+    def ground_texture(self) -> Texture:
+        """The ground image drawn from the track with the sim config's texture settings."""
+        c = self.sim_cfg
+        return draw_texture(self.track, c.line_width, c.line_gray, c.background_gray, c.texture_m_per_px, c.texture_margin)
+
+    def close(self) -> None:
+        """Release both PyBullet clients (idempotent)."""
+        if self.renderer is not None:
+            self.renderer.close()
+        self.world.close()
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

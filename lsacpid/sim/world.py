@@ -1,0 +1,85 @@
+"""Physics world: a PyBullet ``DIRECT`` client with a flat ground and a fixed physics clock.
+
+The physics client holds only what collides (a ground plane and the robot); the textured ground
+the camera sees lives in a separate render client (``lsacpid.sim.camera.GroundRenderer``), so
+the robot's bodies cost no render time and the big texture is not copied into the physics world.
+
+Clock: one control period is ``control_period`` seconds, advanced by a single
+``stepSimulation`` call that PyBullet splits into ``physics_substeps`` fixed sub-steps (a whole
+number by construction; default 0.1 s = 24 x 1/240 s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pybullet as p
+from pybullet_utils import bullet_client
+
+from lsacpid.errors import ConfigError
+
+
+@dataclass
+class SimConfig:
+    """Physics clock and ground texture (``configs/sim/default.yaml``)."""
+
+    control_period: float = 0.1  # s per control step (one action)
+    physics_substeps: int = 24  # physics steps per control period (0.1 s / 24 = 1/240 s)
+    solver_iterations: int = 10  # PyBullet numSolverIterations (default 50; 10 is plenty here)
+    gravity: float = 9.81  # m/s^2
+    # ground texture (lsacpid.track.draw_texture)
+    line_width: float = 0.025  # m
+    line_gray: int = 0  # 0..255
+    background_gray: int = 255  # 0..255 (white for the simulated paths; grey for "real" ones)
+    texture_m_per_px: float = 0.0025  # texture resolution; the line is 10 px wide by default
+    texture_margin: float = 1.0  # m of background around the path's bounding box
+
+    def validate(self) -> None:
+        """Raise ``ConfigError`` naming the first out-of-range field."""
+        checks = {
+            "control_period": self.control_period > 0,
+            "physics_substeps": isinstance(self.physics_substeps, int) and self.physics_substeps >= 1,
+            "solver_iterations": self.solver_iterations >= 1,
+            "line_width": self.line_width > 0,
+            "line_gray": 0 <= self.line_gray <= 255,
+            "background_gray": 0 <= self.background_gray <= 255,
+            "texture_m_per_px": 0 < self.texture_m_per_px <= self.line_width,
+            "texture_margin": self.texture_margin >= 0,
+        }
+        for key, ok in checks.items():
+            if not ok:
+                raise ConfigError(f"sim.{key}: out of range ({getattr(self, key)!r})")
+
+    @property
+    def physics_dt(self) -> float:
+        """Length of one physics sub-step, s."""
+        return self.control_period / self.physics_substeps
+
+
+class World:
+    """A physics client with gravity, a collision ground plane, and the control-period clock."""
+
+    def __init__(self, cfg: SimConfig) -> None:
+        cfg.validate()
+        self.cfg = cfg
+        self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
+        self.client.setGravity(0.0, 0.0, -cfg.gravity)
+        self.client.setPhysicsEngineParameter(
+            fixedTimeStep=cfg.control_period,
+            numSubSteps=cfg.physics_substeps,
+            numSolverIterations=cfg.solver_iterations,
+            deterministicOverlappingPairs=1,
+        )
+        self.ground = self.client.createMultiBody(0, self.client.createCollisionShape(p.GEOM_PLANE))
+        self.time = 0.0
+
+    def step(self) -> None:
+        """Advance one control period (``physics_substeps`` fixed physics steps)."""
+        self.client.stepSimulation()
+        self.time += self.cfg.control_period
+
+    def close(self) -> None:
+        """Disconnect the client (idempotent)."""
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None

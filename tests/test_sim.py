@@ -1,0 +1,140 @@
+"""Simulation: robot kinematics, ground-truth laps of paths 1-3, camera render vs camera model."""
+
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from lsacpid.errors import ConfigError
+from lsacpid.sim import CameraConfig, RobotConfig, SimConfig, Simulation
+from lsacpid.sim.camera import project_ground_points
+from lsacpid.sim.pursuit import pure_pursuit
+from lsacpid.sim.robot import wheel_speeds
+from lsacpid.track import load_path
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+
+
+def robot_frame(pose, pts):
+    x, y, yaw = pose
+    c, s = np.cos(yaw), np.sin(yaw)
+    d = np.asarray(pts) - [x, y]
+    return np.column_stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c])
+
+
+def test_config_yaml_keys_are_the_dataclass_fields():
+    sim = yaml.safe_load((CONFIGS / "sim" / "default.yaml").read_text())
+    robot = yaml.safe_load((CONFIGS / "robot" / "p3at.yaml").read_text())
+    assert set(sim) == {f.name for f in fields(SimConfig)}
+    assert set(robot) == {f.name for f in fields(RobotConfig)}
+    assert set(robot["camera"]) == {f.name for f in fields(CameraConfig)}
+    # the shipped YAML equals the dataclass defaults
+    assert SimConfig(**sim) == SimConfig()
+    assert RobotConfig(**{**robot, "camera": CameraConfig(**robot["camera"])}) == RobotConfig()
+
+
+def test_wheel_speeds_skid_steer():
+    cfg = RobotConfig()
+    left, right = wheel_speeds(0.3, 0.5, cfg)
+    assert left == pytest.approx((0.3 - 0.5 * 0.2) / 0.111)
+    assert right == pytest.approx((0.3 + 0.5 * 0.2) / 0.111)
+    assert wheel_speeds(5.0, 0.0, cfg) == (cfg.max_wheel_speed, cfg.max_wheel_speed)
+
+
+def test_bad_config_is_a_config_error():
+    with pytest.raises(ConfigError, match="physics_substeps"):
+        Simulation(load_path("path1"), SimConfig(physics_substeps=0))
+    with pytest.raises(ConfigError, match="robot.urdf"):
+        Simulation(load_path("path1"), robot_cfg=RobotConfig(urdf="nope.urdf"))
+
+
+def test_urdf_matches_robot_config():
+    with Simulation(load_path("path1")) as sim:
+        c = sim.world.client
+        body = sim.robot.body
+        radii = [c.getCollisionShapeData(body, j)[0][3][0] for j in sim.robot.joints]
+        ys = [c.getJointInfo(body, j)[14][1] for j in sim.robot.joints]
+        assert radii == pytest.approx([RobotConfig().wheel_radius] * 4)
+        assert max(ys) - min(ys) == pytest.approx(RobotConfig().track_width)
+        assert sum(c.getDynamicsInfo(body, j)[0] for j in [-1, *sim.robot.joints]) == pytest.approx(21.5)
+
+
+def test_measured_velocity_follows_command():
+    with Simulation(load_path("path1")) as sim:
+        for _ in range(20):
+            sim.step(0.3, 0.5)
+        v, w = sim.measured_velocity()
+        assert v == pytest.approx(0.3, rel=0.1)
+        assert w == pytest.approx(0.5, rel=0.1)
+        assert sim.time == pytest.approx(2.0)
+        x, y, yaw = sim.pose()
+        assert yaw > 0.5 and y > 0.05  # turned left (counter-clockwise)
+        sim.reset((1.0, 2.0, 0.5))
+        assert sim.pose() == pytest.approx((1.0, 2.0, 0.5), abs=1e-6)
+        assert sim.measured_velocity() == pytest.approx((0.0, 0.0), abs=1e-9)
+        assert sim.time == 0.0
+
+
+@pytest.mark.parametrize("name", ["path1", "path2", "path3"])
+def test_pure_pursuit_completes_a_lap(name):
+    track = load_path(name)
+    with Simulation(track) as sim:  # physics only: no camera frame is rendered
+        lap = track.lap_tracker()
+        lap.update(*sim.pose()[:2])
+        max_dev = 0.0
+        for step in range(int(1.5 * track.length / 0.3 / 0.1)):
+            sim.step(*pure_pursuit(track, sim.pose(), lap.s, lookahead=0.3, v=0.3))
+            x, y, _ = sim.pose()
+            done = lap.update(x, y)
+            max_dev = max(max_dev, abs(lap.point.lateral))
+            if done:
+                break
+        assert done, f"{name}: lap not completed (travelled {lap.travelled:.2f} of {track.length:.2f} m)"
+        assert lap.travelled == pytest.approx(track.length, abs=0.35)
+        assert max_dev < 0.15
+
+
+@pytest.mark.parametrize("name", ["path1", "path2", "path3"])
+def test_camera_frame_shows_the_line_where_the_model_projects_it(name):
+    track = load_path(name)
+    with Simulation(track) as sim:
+        cam = sim.camera_cfg
+        assert (cam.width, cam.height) == (80, 60)
+        img = sim.camera_image()
+        assert img.shape == (60, 80) and img.dtype == np.uint8
+        pts, _ = track.sample(np.arange(0.0, 1.5, 0.001))
+        uv, inside = project_ground_points(cam, robot_frame(sim.pose(), pts))
+        uv = uv[inside]
+        assert len(uv) > 0
+        checked = 0
+        for row in range(cam.height):
+            near = uv[np.abs(uv[:, 1] - row) <= 0.5]
+            if len(near) == 0:
+                continue
+            dark = np.flatnonzero(img[row] < 128)
+            assert len(dark) > 0, f"row {row}: no dark pixel where the line projects"
+            assert abs(dark.mean() - near[:, 0].mean()) <= 2.0
+            assert dark.max() - dark.min() <= 12  # one line, not a smear
+            checked += 1
+        assert checked >= cam.height - 2
+        assert img.max() >= 250 and img.min() <= 5  # white ground, black line, no shading
+
+
+def test_camera_frame_moves_with_the_robot():
+    track = load_path("path1")
+    with Simulation(track) as sim:
+        sim.reset((0.5, 0.08, 0.0))  # robot left of the line: the line appears right of centre
+        img = sim.camera_image()
+        assert np.flatnonzero(img[30] < 128).mean() > 39.5 + 3
+
+
+def test_two_simulations_in_one_process_are_independent():
+    track = load_path("path1")
+    with Simulation(track) as a, Simulation(track) as b:
+        for _ in range(10):
+            a.step(0.3, 0.0)
+        assert a.pose()[0] > 0.2
+        assert b.pose()[0] == pytest.approx(0.0, abs=1e-3)
+    a.close()  # closing twice is harmless
