@@ -1,0 +1,274 @@
+"""LSAC agent: the losses and their gradients, the squashed log-probability, Polyak averaging,
+checkpoints (bit-exact resume, corrupt and mismatched files), divergence, and learning."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+import torch
+from torch.distributions import Normal, TanhTransform, TransformedDistribution
+
+from lsacpid.agent.lsac import LSAC, LSACConfig, TrainingDiverged
+from lsacpid.agent.networks import squashed_gaussian_log_prob
+from lsacpid.errors import CheckpointError, ConfigError
+
+OBS, ACT = 5, 2
+
+
+def small_cfg(**kw) -> LSACConfig:
+    base = dict(hidden=32, batch_size=64, buffer_size=4096, warmup_steps=100)
+    return LSACConfig(**{**base, **kw})
+
+
+def stream(n: int, seed: int = 123):
+    """A deterministic synthetic transition stream: (obs, reward, next_obs, terminated)."""
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(size=OBS)
+    for t in range(n):
+        nxt = 0.9 * obs + 0.1 * rng.normal(size=OBS)
+        yield obs, float(-abs(obs[0])), nxt, t % 50 == 49
+        obs = nxt
+
+
+def drive(agent: LSAC, transitions) -> list:
+    """Act and observe along a stream; return the actions and the losses."""
+    out = []
+    for obs, rew, nxt, term in transitions:
+        a = agent.act(obs)
+        out.append((a, agent.observe(obs, a, rew, nxt, term)))
+    return out
+
+
+def filled_agent(n: int = 300, **kw) -> LSAC:
+    agent = LSAC(OBS, ACT, small_cfg(warmup_steps=10**9, **kw), seed=0)
+    drive(agent, stream(n))
+    return agent
+
+
+def params_of(agent: LSAC) -> list[torch.Tensor]:
+    return [p.detach().clone() for m in (agent.actor, agent.q, agent.v, agent.v_target)
+            for p in m.parameters()] + [agent.log_alpha.detach().clone()]
+
+
+# ---------------------------------------------------------------- log-probability
+def test_squashed_log_prob_matches_change_of_variables():
+    torch.manual_seed(0)
+    mean, log_std = torch.randn(1000, 3) * 2, torch.randn(1000, 3).clamp(-2, 1)
+    eps = torch.randn(1000, 3)
+    u = mean + log_std.exp() * eps
+    ours = squashed_gaussian_log_prob(u, eps, log_std)
+    ref_dist = TransformedDistribution(Normal(mean.double(), log_std.exp().double()),
+                                       [TanhTransform(cache_size=1)])
+    ref = ref_dist.log_prob(torch.tanh(u.double())).sum(-1, keepdim=True)
+    finite = ref.isfinite()  # float64 tanh saturates to +-1 for |u| > ~19
+    assert finite.float().mean() > 0.95
+    torch.testing.assert_close(ours.double()[finite], ref[finite], rtol=1e-4, atol=1e-4)
+
+
+def test_squashed_density_integrates_to_one_and_matches_histogram():
+    mean, log_std = torch.tensor([[0.7]]), torch.tensor([[math.log(1.3)]])
+    # numerical integral of pi(a) over a = tanh(u) in (-1, 1), on a fine grid of u
+    u = torch.linspace(-12, 12, 200_001, dtype=torch.float64).unsqueeze(-1)
+    eps = (u - mean.double()) / log_std.exp().double()
+    dens = squashed_gaussian_log_prob(u, eps, log_std.double()).exp().squeeze(-1)
+    assert abs(torch.trapezoid(dens, torch.tanh(u).squeeze(-1)).item() - 1.0) < 1e-4
+    # Monte-Carlo histogram of squashed samples against the density at the bin centres
+    gen = torch.Generator().manual_seed(1)
+    samples = torch.tanh(mean + log_std.exp() * torch.randn(400_000, 1, generator=gen)).squeeze(-1)
+    hist, edges = np.histogram(samples.numpy(), bins=40, range=(-0.95, 0.95))
+    centres = torch.tensor((edges[:-1] + edges[1:]) / 2, dtype=torch.float64).unsqueeze(-1)
+    uc = torch.atanh(centres)
+    pdf = squashed_gaussian_log_prob(uc, (uc - mean.double()) / log_std.exp().double(),
+                                     log_std.double()).exp().squeeze(-1).numpy()
+    empirical = hist / (len(samples) * (edges[1] - edges[0]))
+    np.testing.assert_allclose(empirical, pdf, rtol=0.05, atol=0.01)
+
+
+# ---------------------------------------------------------------- losses and gradients
+def reference_losses(agent: LSAC, obs, act, rew, next_obs, done, eps):
+    """The paper's three losses written plainly, each with its own autograd graph."""
+    cfg, alpha = agent.cfg, agent.log_alpha.exp().detach()
+    k_pi, log_pi = agent.actor.sample(obs, eps)
+    q1, q2 = agent.q(obs, act)
+    with torch.no_grad():
+        y_q = cfg.reward_scale * rew + cfg.gamma * (1 - done) * agent.v_target(next_obs)
+        y_v = torch.min(*agent.q(obs, k_pi)) - alpha * log_pi
+    j_q = 0.5 * ((q1 - y_q) ** 2).mean() + 0.5 * ((q2 - y_q) ** 2).mean()
+    j_v = 0.5 * ((agent.v(obs) - y_v) ** 2).mean()
+    j_pi = (alpha * log_pi - torch.min(*agent.q(obs, k_pi))).mean()
+    return j_q, j_v, j_pi
+
+
+def test_single_backward_gives_each_network_the_gradient_of_its_own_loss():
+    agent = filled_agent()
+    batch = [t.clone() for t in agent.buffer.sample(agent.gen)]
+    eps = torch.randn(agent.cfg.batch_size, ACT)
+    total, values = agent._compute_losses(*batch, eps)
+    grads = torch.autograd.grad(total, agent.params)
+    j_q, j_v, j_pi = reference_losses(agent, *batch, eps)
+    torch.testing.assert_close(values[:3], torch.stack([j_q, j_v, j_pi]).detach())
+    expected = (torch.autograd.grad(j_pi, list(agent.actor.parameters()))
+                + torch.autograd.grad(j_q, list(agent.q.parameters()))
+                + torch.autograd.grad(j_v, list(agent.v.parameters())))
+    for g, e in zip(grads, expected, strict=True):
+        torch.testing.assert_close(g, e, rtol=1e-5, atol=1e-6)
+
+
+def test_losses_fall_on_a_fixed_batch():
+    agent = LSAC(OBS, ACT, small_cfg(batch_size=256, buffer_size=256, warmup_steps=0, lr=1e-3), seed=0)
+    rng = np.random.default_rng(0)
+    for obs, rew, nxt, term in stream(256):  # the reward prefers actions near 0.5
+        act = rng.uniform(-1, 1, ACT)
+        agent.buffer.add(obs, act, rew - 4 * np.sum((act - 0.5) ** 2), nxt, term)
+    data = agent.buffer.data[:256].split(agent.buffer._splits, dim=1)
+    eps = torch.randn(256, ACT, generator=torch.Generator().manual_seed(5))
+    before = agent._compute_losses(*data, eps)[1]
+    actor0 = copy.deepcopy(agent.actor)
+    for _ in range(300):
+        agent.update()
+    after = agent._compute_losses(*data, eps)[1]
+    assert after[0] < 0.5 * before[0], (before, after)  # JQ (its target V_psibar(s') moves too)
+    assert after[1] < 0.2 * before[1], (before, after)  # JV
+    # Jpi: against the final critics, the trained actor beats the initial one
+    trained_pi = after[2]
+    agent.actor, untrained = actor0, agent.actor
+    assert trained_pi < agent._compute_losses(*data, eps)[1][2] - 0.5
+    agent.actor = untrained
+
+
+def test_polyak_update_of_the_target_value_net():
+    agent = filled_agent()
+    agent.update()  # make V and target V differ
+    v_old = [p.detach().clone() for p in agent.v_target.parameters()]
+    agent.update()
+    tau = agent.cfg.tau
+    for new, old, v in zip(agent.v_target.parameters(), v_old, agent.v.parameters(), strict=True):
+        assert not torch.equal(new, old)
+        torch.testing.assert_close(new, tau * v + (1 - tau) * old, rtol=0, atol=1e-7)
+
+
+def test_auto_alpha_moves_temperature_towards_target_entropy():
+    agent = filled_agent(auto_alpha=True, alpha=1.0, target_entropy=-10.0)
+    for _ in range(20):
+        out = agent.update()
+    assert out["alpha"] < 1.0  # entropy is far above -10, so alpha decreases
+    assert agent.log_alpha.grad is not None
+
+
+def test_warm_up_is_uniform_and_updates_follow_the_schedule():
+    agent = LSAC(OBS, ACT, small_cfg(warmup_steps=100, batch_size=64, update_every=2, gradient_steps=3), seed=0)
+    results = drive(agent, stream(120))
+    warm = np.array([a for a, _ in results[:100]])
+    assert warm.min() >= -1 and warm.max() <= 1 and abs(warm.mean()) < 0.15 and warm.std() > 0.5
+    assert all(losses is None for _, losses in results[:99])
+    assert agent.updates == 3 * len(range(100, 121, 2))
+    assert set(results[-1][1]) == {"q", "v", "pi", "entropy", "alpha"}
+    det = agent.act(np.zeros(OBS), deterministic=True)
+    assert det.shape == (ACT,) and np.array_equal(det, agent.act(np.zeros(OBS), deterministic=True))
+    assert agent.act(np.zeros((7, OBS))).shape == (7, ACT)
+
+
+# ---------------------------------------------------------------- divergence
+def test_non_finite_loss_raises_before_any_parameter_changes():
+    agent = filled_agent()
+    agent.buffer.data[: agent.buffer.size, OBS + ACT] = float("nan")  # every stored reward
+    before, adam_before = params_of(agent), copy.deepcopy(agent.optimizer.state_dict())
+    with pytest.raises(TrainingDiverged, match="non-finite"):
+        agent.update()
+    assert agent.updates == 0
+    for a, b in zip(before, params_of(agent), strict=True):
+        assert torch.equal(a, b)
+    assert adam_before["state"].keys() == agent.optimizer.state_dict()["state"].keys()
+
+
+# ---------------------------------------------------------------- checkpoints
+def test_checkpoint_round_trip_is_bit_exact(tmp_path):
+    data = list(stream(260))
+    ref = LSAC(OBS, ACT, small_cfg(), seed=3)
+    drive(ref, data[:200])
+    ref.save(tmp_path / "agent.pt")
+    continued = drive(ref, data[200:])
+
+    resumed = LSAC.from_checkpoint(tmp_path / "agent.pt")
+    assert (resumed.total_steps, resumed.updates) == (200, 101)
+    replay = drive(resumed, data[200:])
+    for (a1, l1), (a2, l2) in zip(continued, replay, strict=True):
+        assert np.array_equal(a1, a2) and l1 == l2
+    for p1, p2 in zip(params_of(ref), params_of(resumed), strict=True):
+        assert torch.equal(p1, p2)
+
+    # loading into an existing agent gives the same
+    other = LSAC(OBS, ACT, small_cfg(), seed=99)
+    other.load(tmp_path / "agent.pt")
+    assert [l for _, l in drive(other, data[200:])] == [l for _, l in continued]
+
+
+def test_checkpoint_without_buffer_keeps_weights(tmp_path):
+    agent = LSAC(OBS, ACT, small_cfg(), seed=0)
+    drive(agent, stream(150))
+    agent.save(tmp_path / "a.pt", include_buffer=False)
+    loaded = LSAC.from_checkpoint(tmp_path / "a.pt")
+    assert len(loaded.buffer) == 0 and loaded.updates == agent.updates
+    obs = np.ones(OBS, np.float32)
+    assert np.array_equal(loaded.act(obs, deterministic=True), agent.act(obs, deterministic=True))
+
+
+def test_corrupt_or_foreign_checkpoints_are_rejected(tmp_path):
+    agent = LSAC(OBS, ACT, small_cfg(), seed=0)
+    good = tmp_path / "good.pt"
+    agent.save(good)
+    raw = good.read_bytes()
+    cases = {
+        "truncated.pt": raw[: len(raw) // 2],
+        "garbage.pt": b"\x00not a checkpoint" * 100,
+        "empty.pt": b"",
+    }
+    for name, content in cases.items():
+        (tmp_path / name).write_bytes(content)
+    torch.save({"format": "something-else"}, tmp_path / "foreign.pt")
+    torch.save({"x": np.random.default_rng()}, tmp_path / "pickled_code.pt")  # weights_only refuses
+    for name in [*cases, "foreign.pt", "pickled_code.pt", "missing.pt"]:
+        with pytest.raises(CheckpointError) as err:
+            agent.load(tmp_path / name)
+        assert "\n" not in str(err.value) and name in str(err.value)
+
+
+def test_mismatched_checkpoint_is_rejected_without_changing_the_agent(tmp_path):
+    LSAC(OBS + 1, ACT, small_cfg(), seed=0).save(tmp_path / "obs.pt")
+    LSAC(OBS, ACT, small_cfg(hidden=16), seed=0).save(tmp_path / "hidden.pt")
+    LSAC(OBS, ACT, small_cfg(auto_alpha=True), seed=0).save(tmp_path / "alpha.pt")
+    agent = LSAC(OBS, ACT, small_cfg(), seed=0)
+    before = params_of(agent)
+    for name, word in [("obs.pt", "obs_dim"), ("hidden.pt", "hidden"), ("alpha.pt", "auto_alpha")]:
+        with pytest.raises(CheckpointError, match=word):
+            agent.load(tmp_path / name)
+    for a, b in zip(before, params_of(agent), strict=True):
+        assert torch.equal(a, b)
+
+
+def test_save_is_atomic(tmp_path, monkeypatch):
+    agent = LSAC(OBS, ACT, small_cfg(), seed=0)
+    path = tmp_path / "agent.pt"
+    agent.save(path)
+    first = path.read_bytes()
+    drive(agent, stream(150))
+
+    def broken_save(obj, f):
+        f.write(b"partial")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(torch, "save", broken_save)
+    with pytest.raises(OSError):
+        agent.save(path)
+    assert path.read_bytes() == first
+    assert [p.name for p in tmp_path.iterdir()] == ["agent.pt"]
+
+
+def test_config_rejects_out_of_range_values():
+    for bad in [dict(gamma=1.5), dict(tau=0.0), dict(batch_size=0), dict(buffer_size=10),
+                dict(device="tpu"), dict(alpha=-1.0), dict(warmup_steps=-1)]:
+        with pytest.raises(ConfigError):
+            LSACConfig(**bad)
