@@ -29,6 +29,7 @@ Choices:
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import json
 import math
@@ -212,13 +213,20 @@ def trial_stats(run_dir: str | Path, window: int = SUCCESS_WINDOW) -> dict[str, 
     }
 
 
+def _as_float(value: Any) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def resolved_lambda(run_dir: str | Path) -> float:
     """λ from the run's resolved ``config.yaml`` (NaN if absent)."""
     try:
-        value = _lookup(yaml.safe_load((Path(run_dir) / "config.yaml").read_text()), LAMBDA_KEY)
-        return float(value)
-    except (OSError, TypeError, ValueError, yaml.YAMLError):
+        tree = yaml.safe_load((Path(run_dir) / "config.yaml").read_text())
+    except (OSError, yaml.YAMLError):
         return math.nan
+    return _as_float(_lookup(tree, LAMBDA_KEY))
 
 
 def _base_result(trial: Trial) -> dict[str, Any]:
@@ -236,23 +244,24 @@ def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
     Runs in a worker (process pool or Ray task): one torch thread, no progress bar. Never
     raises for a failing run; the failure is returned as ``status='failed'`` with the message.
     """
-    import torch
-
-    torch.set_num_threads(1)
-    from lsacpid import runner
-    from lsacpid.config import compose
-
     run_dir = Path(trial.run_dir)
-    result = _base_result(trial)
+    result = {**_base_result(trial), "lam": math.nan}
     try:
+        import torch
+
+        torch.set_num_threads(1)
+        from lsacpid import runner
+        from lsacpid.config import compose
+
         cfg = compose(list(trial.overrides), trial.config_dir)
+        result["lam"] = _as_float(_lookup(dataclasses.asdict(cfg), LAMBDA_KEY))
         runner.train(cfg, run_dir, resume=resume, progress=False)
         result.update(trial_stats(run_dir))
-        result.update(status="done", error="", lam=resolved_lambda(run_dir))
+        result.update(status="done", error="")
         _atomic_write(run_dir / DONE_FILE, json.dumps(result, indent=2))
     except Exception as exc:  # a failing trial is recorded; the sweep goes on
         message = f"{type(exc).__name__}: {exc}".splitlines()[0]
-        result.update(status="failed", error=message, lam=resolved_lambda(run_dir))
+        result.update(status="failed", error=message)
         _write_error(run_dir, message + "\n\n" + traceback.format_exc())
     return result
 
@@ -397,9 +406,9 @@ def _run_ray(
     local = address in (None, "", "local")
     try:
         if local:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="warning")
         else:
-            ray.init(address=address, log_to_driver=False)
+            ray.init(address=address, log_to_driver=False, logging_level="warning")
     except (ConnectionError, ValueError, RuntimeError) as exc:
         raise LsacpidError(f"cannot start/connect Ray at {address or 'local'}: {exc}") from None
     try:

@@ -153,7 +153,8 @@ def test_sweep_2x2_completes_rerun_skips_and_plots(tmp_path):
 
 def test_failing_trial_is_recorded_and_the_others_go_on(tmp_path):
     # A buffer this large passes config validation but cannot be allocated: a run-time failure.
-    overrides = [*TINY, "algo.buffer_size=2000,100000000000000"]
+    overrides = [o for o in TINY if not o.startswith("algo.buffer_size=")]
+    overrides.append("algo.buffer_size=2000,100000000000000")
     result = CliRunner().invoke(
         app, ["sweep-lambda", *overrides, "--seeds", "1", "--workers", "2", "--root", str(tmp_path), "--name", "f"]
     )
