@@ -5,6 +5,7 @@ the real runs' output."""
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 
 import pytest
@@ -28,7 +29,7 @@ from lsacpid.sweep import (
 # A tiny, fast training run on the short test path: small network, few episodes.
 TINY = [
     f"path={Path(__file__).parent / 'fixtures' / 'short_path.yaml'}",
-    "run.episodes=3",
+    "run.episodes=2",
     "run.eval_every=0",
     "run.checkpoint_every=1",
     "algo.hidden=16",
@@ -130,7 +131,7 @@ def test_sweep_2x2_completes_rerun_skips_and_plots(tmp_path):
         run_dir = sweep_dir / r["trial_id"]
         assert json.loads((run_dir / DONE_FILE).read_text())["status"] == "done"
         assert (run_dir / "metrics.csv").is_file() and (run_dir / "config.yaml").is_file()
-        assert r["episodes"] == 3
+        assert r["episodes"] == 2
     rows = read_csv(sweep_dir / AGGREGATE_CSV)
     assert [(r["algo.lam"], r["lam"], r["n_trials"], r["n_failed"]) for r in rows] == [
         ("0", "0", "2", "0"), ("1", "1", "2", "0"),
@@ -142,6 +143,14 @@ def test_sweep_2x2_completes_rerun_skips_and_plots(tmp_path):
     assert len(again.skipped) == 4 and not again.ran
     assert {p: p.stat().st_mtime_ns for p in sweep_dir.rglob("metrics.csv")} == mtimes
     assert read_csv(sweep_dir / AGGREGATE_CSV) == rows
+
+    # a trial interrupted after its last checkpoint (no marker yet) is resumed, not restarted
+    cut = sweep_dir / "algo.lam=1__seed=1"
+    (cut / DONE_FILE).unlink()
+    rows_before = read_csv(cut / "metrics.csv")
+    resumed = run_sweep(["algo.lam=0,1", *TINY], seeds=2, sweep_dir=sweep_dir, workers=2)
+    assert resumed.ran == [cut.name] and len(resumed.skipped) == 3
+    assert (cut / DONE_FILE).is_file() and read_csv(cut / "metrics.csv") == rows_before
 
     # plot the real runs: one run, a comparison of two, and the sweep folder
     one = sweep_dir / "algo.lam=1__seed=0"
@@ -162,10 +171,28 @@ def test_failing_trial_is_recorded_and_the_others_go_on(tmp_path):
     sweep_dir = tmp_path / "f"
     trials = {r["trial_id"]: r for r in read_csv(sweep_dir / TRIALS_CSV)}
     ok, bad = trials["algo.buffer_size=2000__seed=0"], trials["algo.buffer_size=100000000000000__seed=0"]
-    assert ok["status"] == "done" and ok["episodes"] == "3"
+    assert ok["status"] == "done" and ok["episodes"] == "2"
     assert bad["status"] == "failed" and bad["error"]
     assert (sweep_dir / bad["trial_id"] / ERROR_FILE).read_text().startswith(bad["error"])
     agg = {r["algo.buffer_size"]: r for r in read_csv(sweep_dir / AGGREGATE_CSV)}
     assert agg["100000000000000"]["n_failed"] == "1" and bad["error"] in agg["100000000000000"]["errors"]
     assert agg["2000"]["n_failed"] == "0"
     assert "1 failed" in result.output
+
+    # a rerun skips the finished trial and retries the failed one, keeping the old attempt
+    again = CliRunner().invoke(
+        app, ["sweep-lambda", *overrides, "--seeds", "1", "--root", str(tmp_path), "--name", "f"]
+    )
+    assert again.exit_code == 1 and "skipping 1 finished" in again.output
+    assert (sweep_dir / f"{bad['trial_id']}.failed-1" / ERROR_FILE).is_file()
+    assert (sweep_dir / bad["trial_id"] / ERROR_FILE).is_file()
+
+
+def test_ray_backend_without_ray_is_a_one_line_error(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    result = CliRunner().invoke(
+        app, ["sweep-lambda", "algo.lam=0,1", "--seeds", "1", "--backend", "ray", "--root", str(tmp_path)]
+    )
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines() == ['error: the ray backend needs Ray: pip install "lsacpid[ray]"']
+    assert not any(tmp_path.iterdir())
