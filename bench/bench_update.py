@@ -1,0 +1,111 @@
+"""Gradient updates per second: our LSAC ``update()`` against Stable-Baselines3 SAC's ``train()``.
+
+The paper's configuration: 13-dimensional state, 6 gains, 2 x 256 hidden ReLU layers, batch 512,
+fixed temperature 1.0 for both (so SB3 runs no temperature optimiser), one torch thread, CPU.
+Ours also trains the state-value net V and its target (the paper's SAC); SB3's SAC has none but
+evaluates its actor and twin target critics on s'. Rounds alternate between the two in one
+process (SB3 called as in training: ``train(gradient_steps=1)``, once per step) and the medians
+over rounds are compared, so machine load hits both alike. Widths 64 and 128 are measured the
+same way with fewer rounds. The last line is the ratio ours/SB3 at width 256.
+
+    .venv/bin/python bench/bench_update.py [--rounds 9] [--per-round 25]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+OBS, ACT, BATCH = 13, 6, 512
+
+
+class _Spaces(gym.Env):
+    """A do-nothing env that only gives SB3 the paper task's spaces."""
+
+    observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (ACT,), np.float32)
+
+    def reset(self, seed=None, options=None):
+        return np.zeros(OBS, np.float32), {}
+
+    def step(self, action):
+        return np.zeros(OBS, np.float32), 0.0, False, False, {}
+
+
+def random_transitions(n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(size=(n, OBS)).astype(np.float32)
+    nxt = rng.normal(size=(n, OBS)).astype(np.float32)
+    act = rng.uniform(-1, 1, size=(n, ACT)).astype(np.float32)
+    return obs, act, rng.random(n).astype(np.float32), nxt, rng.random(n) < 0.01
+
+
+def make_ours(hidden: int, data, **cfg_kw):
+    from lsacpid.agent.lsac import LSAC, LSACConfig
+
+    agent = LSAC(OBS, ACT, LSACConfig(hidden=hidden, batch_size=BATCH, buffer_size=len(data[0]),
+                                      warmup_steps=0, device="cpu", **cfg_kw), seed=0)
+    for row in zip(*data):
+        agent.buffer.add(*row)
+    return agent.update
+
+
+def make_sb3(hidden: int, data):
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.logger import configure
+
+    model = SAC("MlpPolicy", _Spaces(), policy_kwargs=dict(net_arch=[hidden, hidden]), batch_size=BATCH,
+                buffer_size=len(data[0]), learning_starts=0, ent_coef=1.0, device="cpu", seed=0)
+    model.set_logger(configure(None, []))
+    obs, act, rew, nxt, done = data
+    for i in range(len(obs)):
+        model.replay_buffer.add(obs[i:i + 1], nxt[i:i + 1], act[i:i + 1], rew[i:i + 1], done[i:i + 1], [{}])
+    return lambda: model.train(gradient_steps=1, batch_size=BATCH)
+
+
+def rate(step, n: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step()
+    return n / (time.perf_counter() - t0)
+
+
+def compare(hidden: int, rounds: int, per_round: int, extra: dict | None = None) -> dict[str, float]:
+    """Median updates/s of each contender over interleaved rounds."""
+    data = random_transitions(5000)
+    steps = {"ours": make_ours(hidden, data), "sb3": make_sb3(hidden, data)}
+    for name, cfg_kw in (extra or {}).items():
+        steps[name] = make_ours(hidden, data, **cfg_kw)
+    for step in steps.values():  # warm-up: allocator, caches, lazy initialisation
+        rate(step, 5)
+    samples = {name: [] for name in steps}
+    for _ in range(rounds):
+        for name, step in steps.items():
+            samples[name].append(rate(step, per_round))
+    return {name: statistics.median(xs) for name, xs in samples.items()}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rounds", type=int, default=9)
+    p.add_argument("--per-round", type=int, default=25)
+    a = p.parse_args()
+    torch.set_num_threads(1)
+    print(f"obs {OBS}, act {ACT}, batch {BATCH}, 1 thread, torch {torch.__version__}; "
+          f"median of {a.rounds} interleaved rounds x {a.per_round} updates")
+    for hidden in (64, 128):
+        r = compare(hidden, max(3, a.rounds // 2), a.per_round)
+        print(f"width {hidden:3d}: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
+              f"ratio {r['ours'] / r['sb3']:.2f}")
+    r = compare(256, a.rounds, a.per_round)
+    print(f"width 256: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s")
+    print(f"ratio ours/sb3 at 2 x 256, batch 512: {r['ours'] / r['sb3']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
