@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from lsacpid.errors import LsacpidError
 from lsacpid.metrics import (
@@ -113,6 +114,13 @@ def _save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
     return paths
 
 
+def _episode_axes(ax: Axes, ylabel: str, title: str) -> None:
+    """Axis labels, a light grid and whole-number episode ticks."""
+    ax.set(xlabel="episode", ylabel=ylabel, title=title)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.grid(alpha=0.3)
+
+
 def _curve(ax: Axes, x: np.ndarray, y: np.ndarray, smooth: int, color, label: str | None, raw: bool) -> None:
     """Raw as a light line, smoothed as a dark one (success rate: the rolling rate only)."""
     if raw:
@@ -144,8 +152,7 @@ def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, smooth: int
         fig = Figure(figsize=(5, 3.2))
         ax = fig.subplots()
         _draw(ax, run, stem, smooth, "C0", None)
-        ax.set(xlabel="episode", ylabel=ylabel, title=run.label)
-        ax.grid(alpha=0.3)
+        _episode_axes(ax, ylabel, run.label)
         written += _save(fig, out, stem)
     return written
 
@@ -160,8 +167,7 @@ def plot_comparison(run_dirs: Sequence[str | Path], out_dir: str | Path, smooth:
         for ax, (stem, _) in zip(axes, CURVES):
             _draw(ax, run, stem, smooth, f"C{i % 10}", run.label)
     for ax, (letter, (_, ylabel)) in zip(axes, zip("abc", CURVES)):
-        ax.set(xlabel="episode", ylabel=ylabel, title=f"({letter}) {ylabel}")
-        ax.grid(alpha=0.3)
+        _episode_axes(ax, ylabel, f"({letter}) {ylabel}")
     axes[2].legend(fontsize=8, loc="lower right")
     return _save(fig, Path(out_dir), "comparison")
 
@@ -237,8 +243,7 @@ def plot_sweep(sweep_dir: str | Path, out_dir: str | Path | None = None, smooth:
             ax.fill_between(x, lo, hi, color=f"C{i % 10}", alpha=0.2, linewidth=0)
             ax.plot(x, mean, color=f"C{i % 10}", linewidth=1.6, label=f"{label} (n={len(runs)})")
     for ax, (letter, (_, ylabel)) in zip(axes, zip("abc", CURVES)):
-        ax.set(xlabel="episode", ylabel=ylabel, title=f"({letter}) {ylabel}")
-        ax.grid(alpha=0.3)
+        _episode_axes(ax, ylabel, f"({letter}) {ylabel}")
     axes[2].set_ylim(-0.02, 1.02)
     axes[2].legend(fontsize=8, loc="lower right")
     written = _save(fig, out, "lambda_sensitivity")

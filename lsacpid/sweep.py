@@ -63,6 +63,8 @@ ERROR_FILE = "ERROR.txt"
 TRIALS_CSV = "trials.csv"
 AGGREGATE_CSV = "aggregate.csv"
 SEED_KEY = "seed"
+#: The key whose value may be a path YAML file (made absolute for the workers).
+PATH_KEY = "path"
 #: Dotted key of λ in the resolved config; reported in the tables even when not swept.
 LAMBDA_KEY = "algo.lam"
 BACKENDS = ("local", "ray")
@@ -123,7 +125,8 @@ def parse_overrides(overrides: Sequence[str]) -> tuple[list[str], list[tuple[str
         if key == SEED_KEY:
             raise ConfigError("seed is set by --seeds (seeds 0..K-1); drop the seed override")
         if not ov.is_sweep_override():
-            fixed.append(ov.input_line)
+            value = ov.get_value_element_as_str()
+            fixed.append(ov.input_line if _absolute(key, value) == value else f"{key}={_absolute(key, value)}")
             continue
         try:
             values = list(ov.sweep_string_iterator())
@@ -133,6 +136,14 @@ def parse_overrides(overrides: Sequence[str]) -> tuple[list[str], list[tuple[str
             raise ConfigError(f"override {key!r} sweeps over no values")
         swept.append((ov.get_key_element(), values))
     return fixed, swept
+
+
+def _absolute(key: str, value: str) -> str:
+    """A relative path YAML file given as ``path=`` made absolute, so that workers whose
+    working directory differs (Ray) find it; any other value unchanged."""
+    if key == PATH_KEY and Path(value).suffix in (".yaml", ".yml") and Path(value).is_file():
+        return str(Path(value).resolve())
+    return value
 
 
 def trial_id(pairs: Sequence[tuple[str, str]]) -> str:
@@ -149,6 +160,7 @@ def expand_trials(
         raise ConfigError(f"--seeds must be >= 1, got {seeds}")
     fixed, swept = parse_overrides(overrides)
     keys = [k for k, _ in swept]
+    config_dir = None if config_dir is None else str(Path(config_dir).expanduser().resolve())
     trials = []
     for combo in itertools.product(*(vals for _, vals in swept)):
         for seed in range(seeds):
@@ -157,7 +169,7 @@ def expand_trials(
             trials.append(
                 Trial(
                     trial_id=tid,
-                    overrides=(*fixed, *(f"{k}={v}" for k, v in pairs)),
+                    overrides=(*fixed, *(f"{k}={_absolute(k, v)}" for k, v in pairs)),
                     swept=tuple(pairs),
                     run_dir=str(Path(sweep_dir).resolve() / tid),
                     config_dir=config_dir,

@@ -78,6 +78,17 @@ def test_expand_trials_is_configs_times_seeds(tmp_path):
         expand_trials([], seeds=0, sweep_dir=tmp_path)
 
 
+def test_expand_trials_makes_path_files_absolute(tmp_path, monkeypatch):
+    (tmp_path / "mine.yaml").write_text("x: 1\n")
+    monkeypatch.chdir(tmp_path)
+    fixed = expand_trials(["path=mine.yaml", "algo.lam=0,1"], seeds=1, sweep_dir="s", config_dir=".")
+    assert fixed[0].overrides[0] == f"path={tmp_path.resolve() / 'mine.yaml'}"
+    assert fixed[0].config_dir == str(tmp_path.resolve())
+    swept = expand_trials(["path=mine.yaml,path2"], seeds=1, sweep_dir="s")
+    assert [t.trial_id for t in swept] == ["path=mine.yaml__seed=0", "path=path2__seed=0"]
+    assert swept[0].overrides[0] == f"path={tmp_path.resolve() / 'mine.yaml'}" and swept[1].overrides[0] == "path=path2"
+
+
 def test_default_sweep_name_is_stable():
     assert default_sweep_name(["algo.lam=0,1"], 2) == default_sweep_name(["algo.lam=0,1"], 2)
     assert default_sweep_name(["algo.lam=0,1"], 2) != default_sweep_name(["algo.lam=0,1"], 3)
