@@ -71,11 +71,15 @@ def sweep_lambda(
     overrides = list(overrides or [])
     sweep_dir = root / (name or default_sweep_name(overrides, seeds))
     console = Console()
-    with SweepProgress(console) as progress:
-        report = run_sweep(
-            overrides, seeds, sweep_dir, workers=workers, config_dir=config_dir, backend=backend,
-            address=address, on_start=progress.on_start, on_result=progress.on_result,
-        )
+    try:
+        with SweepProgress(console) as progress:
+            report = run_sweep(
+                overrides, seeds, sweep_dir, workers=workers, config_dir=config_dir, backend=backend,
+                address=address, on_start=progress.on_start, on_result=progress.on_result,
+            )
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted; rerun the same command (--name {sweep_dir.name}) to continue", err=True)
+        raise typer.Exit(code=130) from None
     done = len(report.results) - len(report.failed)
     console.print(
         f"{sweep_dir}: {done}/{len(report.results)} trials done ({len(report.skipped)} skipped, "

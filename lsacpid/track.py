@@ -403,9 +403,10 @@ def draw_texture(
     m_per_px: float = 0.002,
     margin: float = 1.5,
 ) -> Texture:
-    """Rasterise the path (centre-line, forks, interference) with OpenCV, anti-aliased, onto a
-    background covering the path's bounding box plus ``margin`` metres."""
-    spurs = [_fork_polyline(track, f) for f in track.forks]
+    """Rasterise the path (centre-line, forks, interference) with OpenCV onto a background
+    covering the path's bounding box plus ``margin`` metres. Edges are hard (no anti-aliasing:
+    TinyRenderer samples the nearest texel, and a texel is about half a camera pixel)."""
+    spurs = [fork_polyline(track, f) for f in track.forks]
     pts = np.vstack([track.centreline, *spurs]) if spurs else track.centreline
     lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
     w, h = (int(math.ceil(v)) for v in (hi - lo) / m_per_px)
@@ -413,35 +414,45 @@ def draw_texture(
 
     shift = 4  # sub-pixel precision bits for cv2 drawing
     scale = float(1 << shift)
-    thick = max(int(round(line_width / m_per_px)), 1)
+    half = line_width / 2.0
 
-    def poly(xy: np.ndarray, gray: int, closed: bool = False) -> None:
-        p = np.round(tex.to_px(xy) * scale).astype(np.int32)
-        cv2.polylines(tex.image, [p], closed, int(gray), thick, cv2.LINE_AA, shift)
+    def strip(xy: np.ndarray, hd: np.ndarray, half_width: float, gray: int) -> None:
+        # a band of 2 * half_width along a polyline (cv2 fills boundary pixels inclusively, one
+        # pixel wider than the polygon, hence the half-pixel inset); drawn in chunks of 1 m
+        for i in range(0, max(len(xy) - 1, 1), 100):
+            j = slice(i, min(i + 101, len(xy)))
+            n = np.column_stack([-np.sin(hd[j]), np.cos(hd[j])]) * (half_width - m_per_px / 2.0)
+            band = np.vstack([xy[j] + n, (xy[j] - n)[::-1]])
+            p = np.round(tex.to_px(band) * scale).astype(np.int32)
+            cv2.fillPoly(tex.image, [p], int(gray), cv2.LINE_8, shift)
 
-    poly(track.centreline, line_gray, closed=True)
+    strip(track.centreline, track.headings, half, line_gray)
     for spur in spurs:
-        poly(spur, line_gray)
+        a = math.atan2(*(spur[1] - spur[0])[::-1])
+        strip(spur, np.array([a, a]), half, line_gray)
     for it in track.interference:
         gray = line_gray if it.gray is None else it.gray
         if it.type == "gap":
             # paint the background over that stretch, a little wider than the line, square ends
             s = it.at + np.linspace(0.0, it.length, max(int(it.length / SAMPLE_SPACING) + 2, 2))
             xy, hd = track.sample(s % track.length)
-            n = np.column_stack([-np.sin(hd), np.cos(hd)]) * (line_width / 2 + 2 * m_per_px)
-            strip = np.round(tex.to_px(np.vstack([xy + n, (xy - n)[::-1]])) * scale).astype(np.int32)
-            cv2.fillPoly(tex.image, [strip], int(background_gray), cv2.LINE_AA, shift)
+            strip(xy, hd, half + 2 * m_per_px, background_gray)
         elif it.type == "stain":
-            c = _offset_point(track, it.at, it.offset)
-            cv2.circle(tex.image, _ipt(tex, c, scale), int(round(it.radius / m_per_px * scale)), int(gray), -1, cv2.LINE_AA, shift)
+            c = offset_point(track, it.at, it.offset)
+            cv2.circle(tex.image, _ipt(tex, c, scale), _px_radius(it.radius, m_per_px, scale), int(gray), -1, cv2.LINE_8, shift)
         else:  # noise: specks scattered uniformly in a disc
             rng = np.random.default_rng(it.seed)
-            c = _offset_point(track, it.at, it.offset)
+            c = offset_point(track, it.at, it.offset)
             r = it.radius * np.sqrt(rng.random(it.count))
             a = rng.random(it.count) * 2 * math.pi
             for px, py in zip(c[0] + r * np.cos(a), c[1] + r * np.sin(a)):
-                cv2.circle(tex.image, _ipt(tex, (px, py), scale), int(round(it.size / 2 / m_per_px * scale)), int(gray), -1, cv2.LINE_AA, shift)
+                cv2.circle(tex.image, _ipt(tex, (px, py), scale), _px_radius(it.size / 2, m_per_px, scale), int(gray), -1, cv2.LINE_8, shift)
     return tex
+
+
+def _px_radius(r: float, m_per_px: float, scale: float) -> int:
+    """cv2 radius (shifted units) of a disc of radius r metres (filled inclusively: inset 0.5 px)."""
+    return max(int(round((r / m_per_px - 0.5) * scale)), 0)
 
 
 def _ipt(tex: Texture, xy: tuple[float, float], scale: float) -> tuple[int, int]:
@@ -449,12 +460,14 @@ def _ipt(tex: Texture, xy: tuple[float, float], scale: float) -> tuple[int, int]
     return int(round(p[0])), int(round(p[1]))
 
 
-def _offset_point(track: Track, s: float, offset: float) -> tuple[float, float]:
+def offset_point(track: Track, s: float, offset: float) -> tuple[float, float]:
+    """The point ``offset`` metres left (+) or right (-) of the centre-line at arc length s."""
     x, y, h = track.point_at(s)
     return x - offset * math.sin(h), y + offset * math.cos(h)
 
 
-def _fork_polyline(track: Track, fork: Fork) -> np.ndarray:
+def fork_polyline(track: Track, fork: Fork) -> np.ndarray:
+    """The spur of ``fork`` as a 2-point polyline (2, 2) starting on the centre-line."""
     x, y, h = track.point_at(fork.at)
     a = h + math.radians(fork.angle)
     return np.array([[x, y], [x + fork.length * math.cos(a), y + fork.length * math.sin(a)]])

@@ -9,19 +9,12 @@ import yaml
 
 from lsacpid.errors import ConfigError
 from lsacpid.sim import CameraConfig, RobotConfig, SimConfig, Simulation
-from lsacpid.sim.camera import project_ground_points
+from lsacpid.sim.camera import project_ground_points, world_to_robot
 from lsacpid.sim.pursuit import pure_pursuit
 from lsacpid.sim.robot import wheel_speeds
 from lsacpid.track import load_path
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
-
-
-def robot_frame(pose, pts):
-    x, y, yaw = pose
-    c, s = np.cos(yaw), np.sin(yaw)
-    d = np.asarray(pts) - [x, y]
-    return np.column_stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c])
 
 
 def test_config_yaml_keys_are_the_dataclass_fields():
@@ -105,7 +98,7 @@ def test_camera_frame_shows_the_line_where_the_model_projects_it(name):
         img = sim.camera_image()
         assert img.shape == (60, 80) and img.dtype == np.uint8
         pts, _ = track.sample(np.arange(0.0, 1.5, 0.001))
-        uv, inside = project_ground_points(cam, robot_frame(sim.pose(), pts))
+        uv, inside = project_ground_points(cam, world_to_robot(sim.pose(), pts))
         uv = uv[inside]
         assert len(uv) > 0
         checked = 0

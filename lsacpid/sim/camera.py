@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import pybullet as p
-from pybullet_utils import bullet_client
+
+from lsacpid.sim.client import connect_direct
 
 
 @dataclass
@@ -95,6 +96,14 @@ def project_ground_points(cam: CameraConfig, pts_robot: np.ndarray) -> tuple[np.
     return uv, inside
 
 
+def world_to_robot(pose: tuple[float, float, float], pts: np.ndarray) -> np.ndarray:
+    """World ground points (N, 2) in the frame of a robot at planar ``pose`` = (x, y, yaw)."""
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = np.asarray(pts, dtype=float).reshape(-1, 2) - [x, y]
+    return np.column_stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c])
+
+
 # -- rendering -------------------------------------------------------------------------------
 def view_matrix(cam: CameraConfig, x: float, y: float, yaw: float) -> np.ndarray:
     """OpenGL view matrix (4x4, world -> eye; eye x right, y up, looking down -z) of the camera
@@ -140,7 +149,7 @@ class GroundRenderer:
     def __init__(self, texture, cam: CameraConfig) -> None:
         """``texture``: an ``lsacpid.track.Texture`` (grayscale image + placement)."""
         self.cam = cam
-        self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
+        self.client = connect_direct()
         fd, tmp = tempfile.mkstemp(suffix=".bmp", prefix="lsacpid_ground_")
         os.close(fd)
         try:

@@ -14,9 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import pybullet as p
-from pybullet_utils import bullet_client
 
 from lsacpid.errors import ConfigError
+from lsacpid.sim.client import connect_direct
 
 
 @dataclass
@@ -62,7 +62,7 @@ class World:
     def __init__(self, cfg: SimConfig) -> None:
         cfg.validate()
         self.cfg = cfg
-        self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
+        self.client = connect_direct()
         self.client.setGravity(0.0, 0.0, -cfg.gravity)
         self.client.setPhysicsEngineParameter(
             fixedTimeStep=cfg.control_period,
