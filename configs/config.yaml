@@ -3,6 +3,8 @@
 defaults:
   - lsacpid_schema   # typed schema of every node (lsacpid/config.py)
   - algo: lsac
+  - robot: p3at
+  - sim: default
   - _self_
 
 # A name under configs/paths/ (path1, path2, path3) or a path YAML file anywhere on disk.

@@ -24,6 +24,24 @@ app = typer.Typer(
 @app.callback()
 def main() -> None:
     """LSAC-PID line following: simulate, perceive, train, test, sweep and plot."""
+    _import_pybullet_quietly()
+
+
+def _import_pybullet_quietly() -> None:
+    """Import pybullet with file descriptor 2 closed off: it prints its build time on stderr at
+    import, which would make an error message two lines."""
+    import os
+    import sys
+
+    sys.stderr.flush()
+    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet  # noqa: F401
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
 
 
 def user_errors(fn: F) -> F:
@@ -159,16 +177,16 @@ def test(
     path: Annotated[Optional[str], typer.Option(help="Path name (configs/paths/) or YAML file; default: the training path.")] = None,
     episodes: Annotated[int, typer.Option(help="Seeded trials of the deterministic policy.")] = 20,
     seed: Annotated[int, typer.Option(help="Seed of the trials' start perturbations and noise.")] = 0,
-    force: Annotated[bool, typer.Option(help="Replace an existing test CSV of another model or trial set.")] = False,
 ) -> None:
-    """Test a trained policy: N seeded trials, per-trial CSV RUN_DIR/test_<path>.csv and a summary
-    line (successes, mean |e_m|, mean steps of the successful laps)."""
+    """Test a trained policy: N seeded trials, per-trial CSV RUN_DIR/test_<path>.csv (an older one
+    of another model or trial set is kept as test_<path>.old<N>.csv) and a summary line
+    (successes, mean |e_m|, mean steps of the successful laps)."""
     import torch
 
     from lsacpid import runner
 
     torch.set_num_threads(1)
-    summary, out, cached = runner.test_run(run_dir, path, episodes, seed, force)
+    summary, out, cached = runner.test_run(run_dir, path, episodes, seed)
     typer.echo(_summary_line(out.stem.removeprefix("test_"), summary) + f" ({out}{', cached' if cached else ''})")
 
 
@@ -180,7 +198,6 @@ def cross_validate(
     episodes: Annotated[int, typer.Option(help="Trials per model and path.")] = 20,
     seed: Annotated[int, typer.Option(help="Seed of the trials.")] = 0,
     out: Annotated[Path, typer.Option(help="Output stem: writes OUT.csv and OUT.md.")] = Path("runs/cross_validation"),
-    force: Annotated[bool, typer.Option(help="Replace existing test CSVs of another model or trial set.")] = False,
 ) -> None:
     """Test every model on every path (cached per run as test_<path>.csv) and write the model x
     path success-rate matrix as CSV and as markdown (the paper's Tables 2 and 3)."""
@@ -197,7 +214,7 @@ def cross_validate(
     for label, run_dir in zip(labels, run_dirs):
         row = []
         for p in path_list:
-            summary, test_csv, _ = runner.test_run(run_dir, p, episodes, seed, force)
+            summary, _, _ = runner.test_run(run_dir, p, episodes, seed)
             typer.echo(f"{label}, " + _summary_line(Path(p).stem, summary))
             row.append(summary)
             rows.append({"model": label, "run_dir": str(run_dir), "path": Path(p).stem, **summary})
@@ -208,3 +225,108 @@ def cross_validate(
                                 "mean_abs_em", "mean_steps"), rows)
     md_path.write_text(runner.cross_validation_tables(labels, path_list, results))
     typer.echo(md_path.read_text() + f"\nwritten: {csv_path}, {md_path}")
+
+
+# ---- baseline (lsacpid.baseline)
+
+
+@app.command()
+@user_errors
+def baseline(
+    paths: Annotated[str, typer.Argument(help="Path name(s) under configs/paths/ or YAML file(s), comma-separated.")],
+    overrides: Annotated[Optional[list[str]], typer.Argument(help="Config overrides (control.omega_max=2 env.max_steps=3000).")] = None,
+    gains: Annotated[Optional[str], typer.Option(help="Six comma-separated gains k_mp,k_mi,k_md,k_cp,k_ci,k_cd in physical units (default 1,0.1,0,0,0,0); the search starts from them.")] = None,
+    action_space: Annotated[bool, typer.Option("--action-space", help="--gains are actions in [-1, 1] (mapped onto the gain ranges).")] = False,
+    load: Annotated[Optional[Path], typer.Option(help="Gains file written by --save: each path's stored gains.")] = None,
+    search: Annotated[int, typer.Option(help="Search this many candidate gain sets first (0: no search).")] = 0,
+    search_episodes: Annotated[int, typer.Option(help="Search trials per candidate (stops at its first failure).")] = 3,
+    episodes: Annotated[int, typer.Option(help="Test trials (the runner's test seeds).")] = 20,
+    seed: Annotated[int, typer.Option(help="Seed of the search and of the trials.")] = 0,
+    save: Annotated[Optional[Path], typer.Option(help="Write the gains used per path to this YAML file.")] = None,
+    report: Annotated[Optional[Path], typer.Option(help="Write a markdown results page to this file.")] = None,
+    force: Annotated[bool, typer.Option(help="Replace existing --save / --report files.")] = False,
+) -> None:
+    """Fixed-gain baseline: the same PID with constant gains (given, loaded or searched) on each
+    path; prints successes out of --episodes, mean |e_m| and steps per lap."""
+    import shlex
+    import sys
+
+    import torch
+
+    from lsacpid import baseline as bl
+    from lsacpid.config import compose, env_config
+    from lsacpid.env import LineFollowEnv
+
+    torch.set_num_threads(1)
+    path_list = [p.strip() for p in paths.split(",") if p.strip()]
+    if not path_list:
+        raise LsacpidError("PATHS is empty")
+    if gains is not None and load is not None:
+        raise LsacpidError("give --gains or --load, not both")
+    for f in (save, report):
+        if f is not None and f.exists() and not force:
+            raise LsacpidError(f"{f} exists; pass --force to replace it")
+        if f is not None and not f.parent.is_dir():
+            raise LsacpidError(f"folder does not exist: {f.parent}")
+    results, entries = [], {}
+    for p in path_list:
+        cfg = compose([f"path={p}", *(overrides or [])])
+        name = Path(cfg.path).stem
+        if load is not None:
+            start = bl.load_gains(load, name, cfg.control)
+        elif gains is not None:
+            start = bl.parse_gains(gains, cfg.control, action_space)
+        else:
+            start = bl.DEFAULT_GAINS
+
+        def progress(c, best, name=name):
+            typer.echo(f"  {name} candidate {c.index + 1}/{search}: {c.successes}/{c.tried} ok, progress "
+                       f"{c.progress:.2f}, |e_m| {c.mean_abs_em:.3f} (best: #{best.index + 1})", err=True)
+
+        env = LineFollowEnv(env_config(cfg))
+        try:
+            r = bl.run_baseline(env, name, start, episodes, seed, search, search_episodes, progress)
+        finally:
+            env.close()
+        results.append(r)
+        entries[name] = bl.gains_entry(r, {"candidates": search, "episodes": search_episodes, "seed": seed})
+        typer.echo(_summary_line(name, r.summary) + "; gains " +
+                   " ".join(f"{n}={v:.3g}" for n, v in zip(bl.GAIN_NAMES, r.gains)))
+    if save is not None:
+        save.write_text(bl.gains_file_text(entries))
+        typer.echo(f"wrote {save}")
+    if report is not None:
+        report.write_text(bl.report_markdown(results, shlex.join(["lsacpid", *sys.argv[1:]])))
+        typer.echo(f"wrote {report}")
+
+
+# ---- show-path (lsacpid.track, lsacpid.sim)
+
+
+@app.command("show-path")
+@user_errors
+def show_path(
+    path: Annotated[str, typer.Argument(help="A path name under configs/paths/ (path1, path2, path3) or a YAML file.")],
+    out: Annotated[Path, typer.Option(help="PNG to write: the top-down map and the start-pose camera frame.")],
+    overrides: Annotated[
+        Optional[list[str]],
+        typer.Argument(help="Config overrides for the sim and robot (robot.camera.pitch_deg=60 sim.background_gray=128)."),
+    ] = None,
+) -> None:
+    """Draw a path (forks and interference marked) beside the camera frame at its start pose."""
+    from lsacpid.config import compose
+    from lsacpid.sim import Simulation
+    from lsacpid.sim.preview import path_preview
+    from lsacpid.track import load_path
+
+    if not out.parent.is_dir():
+        raise LsacpidError(f"--out: folder does not exist: {out.parent}")
+    if out.suffix.lower() != ".png":
+        raise LsacpidError(f"--out: expected a .png file name, got {out.name}")
+    track = load_path(path)
+    cfg = compose(list(overrides or []))
+    with Simulation(track, cfg.sim, cfg.robot) as sim:
+        fig = path_preview(sim)
+    fig.savefig(out, dpi=110)
+    typer.echo(f"{track.name}: {track.length:.2f} m, {len(track.forks)} forks, "
+               f"{len(track.interference)} interference items; wrote {out}")

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
 import math
 import os
 import tempfile
@@ -135,6 +136,9 @@ def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: b
     elif run_dir.exists() and any(run_dir.iterdir()):
         raise ConfigError(f"run folder {run_dir} already exists; continue it with --resume {run_dir} "
                           "or choose another run.name")
+    else:  # the stored config says where the run lives
+        cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, name=run_dir.name,
+                                                               out_dir=str(run_dir.parent)))
 
     env = LineFollowEnv(env_config(cfg))
     agent = LSAC(env.observation_space.shape[0], env.action_space.shape[0], agent_config(cfg), cfg.seed)
@@ -307,13 +311,14 @@ def load_agent(cfg: Config, run_dir: str | Path, obs_dim: int, act_dim: int) -> 
 
 
 # ---------------------------------------------------------------------------- test, cross-validation
-def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20, seed: int = 0,
-             force: bool = False) -> tuple[dict, Path, bool]:
+def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20,
+             seed: int = 0) -> tuple[dict, Path, bool]:
     """Test a run's trained policy on ``path`` (default: its training path): ``episodes`` seeded
     trials of the deterministic policy, written to ``RUN_DIR/test_<path>.csv``.
 
     Returns (summary, csv path, cached). An existing CSV of the same model, trials and seed is
-    reused (``cached``); one of another model or trial set is only replaced with ``force``."""
+    reused (``cached``); one of another model or trial set is kept, renamed
+    ``test_<path>.old<N>.csv``, never overwritten."""
     if episodes < 1:
         raise ConfigError(f"--episodes must be >= 1, got {episodes}")
     run_dir = Path(run_dir)
@@ -328,14 +333,15 @@ def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20, s
         out = run_dir / f"test_{Path(cfg.path).stem}.csv"
         seeds = [episode_seed(seed, _TEST, i) for i in range(episodes)]
         old = _read_test_csv(out)
-        if old is not None and [r["model"] for r in old] == [model] * episodes and \
+        if old is not None and [r.get("model") for r in old] == [model] * episodes and \
                 [int(r["seed"]) for r in old] == seeds:
             return summarize(old), out, True
-        if old is not None and not force:
-            raise ConfigError(f"{out} holds another test (model, trials or seed); pass --force to replace it")
         rows = [{**r, "model": model} for r in evaluate(env, agent, episodes, seed, _TEST)]
     finally:
         env.close()
+    if out.exists():
+        n = next(i for i in itertools.count(1) if not out.with_suffix(f".old{i}.csv").exists())
+        out.rename(out.with_suffix(f".old{n}.csv"))
     write_csv(out, TEST_COLUMNS + ("model",), rows)
     return summarize(rows), out, False
 

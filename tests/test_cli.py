@@ -1,0 +1,101 @@
+"""The train / test / cross-validate commands end to end, and bad input: exit code 2, one line,
+existing runs untouched."""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import shutil
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from lsacpid.cli import app
+
+FIXTURE = Path(__file__).parent / "fixtures" / "short_path.yaml"
+TINY = [f"path={FIXTURE}", "algo.hidden=16", "algo.batch_size=16", "algo.warmup_steps=30",
+        "env.max_steps=30", "run.eval_every=2", "run.eval_episodes=1", "run.episodes=2"]
+
+cli = CliRunner()
+
+
+def invoke(*args: str):
+    return cli.invoke(app, [str(a) for a in args])
+
+
+def snapshot(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("runs")
+    result = invoke("train", *TINY, f"run.out_dir={out}", "run.name=model1", "--no-progress")
+    assert result.exit_code == 0, result.output
+    assert "model1: 2 episodes" in result.stdout
+    return out / "model1"
+
+
+def test_train_test_cross_validate(run_dir, tmp_path):
+    assert {"config.yaml", "metrics.csv", "eval.csv", "checkpoints/latest.pt", "checkpoints/best.pt"} <= set(snapshot(run_dir))
+    result = invoke("test", run_dir, "--episodes", "2")
+    assert result.exit_code == 0, result.output
+    line = result.stdout.strip().splitlines()[-1]
+    assert line.startswith("short_path: ") and "/2 success, mean |e_m| " in line and "mean steps" in line
+    with open(run_dir / "test_short_path.csv", newline="") as f:
+        assert len(list(csv.DictReader(f))) == 2
+
+    second = tmp_path / "model2"
+    shutil.copytree(run_dir, second)
+    out = tmp_path / "xv"
+    result = invoke("cross-validate", run_dir, second, "--paths", f"{FIXTURE},path1", "--episodes", "1", "--out", out)
+    assert result.exit_code == 0, result.output
+    md = (tmp_path / "xv.md").read_text()
+    assert "| Model | short_path | Path 1 |" in md and "| Model | Path | Testing number | Success number |" in md
+    with open(tmp_path / "xv.csv", newline="") as f:
+        table = list(csv.DictReader(f))
+    assert [(r["run_dir"], r["path"]) for r in table] == [
+        (str(run_dir), "short_path"), (str(run_dir), "path1"), (str(second), "short_path"), (str(second), "path1")]
+    assert table[0]["success_rate"] == table[2]["success_rate"]  # the same model, the same trials
+
+
+def test_bad_input_exits_2_with_one_line_and_leaves_runs_untouched(run_dir, tmp_path):
+    before = snapshot(run_dir)
+    user = tmp_path / "user_configs"
+    (user / "algo").mkdir(parents=True)
+    (user / "algo" / "broken.yaml").write_text("lam: [1\n")
+    open_loop = tmp_path / "open.yaml"
+    open_loop.write_text("start: {x: 0, y: 0, yaw: 0}\nsegments:\n  - straight: 1.0\n")
+    corrupt = tmp_path / "corrupt_run"
+    shutil.copytree(run_dir, corrupt)
+    (corrupt / "checkpoints" / "best.pt").write_bytes(b"\x00garbage")
+    out = f"run.out_dir={run_dir.parent}"
+    cases = {
+        "malformed YAML": (["train", "--config-dir", user, "algo=broken", out], "malformed YAML"),
+        "unknown key": (["train", "algo.foo=1", out], "unknown key 'algo.foo'"),
+        "wrong type": (["train", "algo.hidden=abc", out], "algo.hidden"),
+        "out-of-range value": (["train", "algo.lr=-1", out], "algo.lr"),
+        "unknown algo option": (["train", "algo=nope", out], "unknown algo option 'nope'"),
+        "bad override syntax": (["train", "seed==", out], "bad override"),
+        "unknown path name": (["train", "path=nowhere", out], "unknown path 'nowhere'"),
+        "open-loop path file": (["train", f"path={open_loop}", out], "does not close"),
+        "missing config dir": (["train", "--config-dir", tmp_path / "nope"], "no such folder"),
+        "existing run dir": (["train", *TINY, out, f"run.name={run_dir.name}"], "already exists"),
+        "resume changes a key": (["train", "--resume", run_dir, "algo.lam=0.3"], "cannot change algo.lam"),
+        "resume unknown key": (["train", "--resume", run_dir, "algo.nope=1"], "algo.nope"),
+        "missing run dir": (["test", tmp_path / "no_such_run"], "run folder not found"),
+        "not a run dir": (["test", tmp_path], "no config.yaml"),
+        "bad --episodes": (["test", run_dir, "--episodes", "0"], "--episodes"),
+        "test on unknown path": (["test", run_dir, "--path", "nowhere"], "unknown path"),
+        "corrupt checkpoint": (["test", corrupt, "--episodes", "1"], "corrupt"),
+        "cross-validate bad path": (["cross-validate", run_dir, "--paths", "path1,nowhere", "--episodes", "1",
+                                     "--out", tmp_path / "xv"], "unknown path 'nowhere'"),
+    }
+    for name, (args, needle) in cases.items():
+        result = invoke(*args)
+        lines = result.stderr.strip().splitlines()
+        assert result.exit_code == 2, (name, result.output)
+        assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
+    assert snapshot(run_dir) == before

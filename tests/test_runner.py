@@ -1,0 +1,132 @@
+"""Training loop, run folder files, exact resume (also after kill -9), test evaluation."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from lsacpid import config, runner
+from lsacpid.errors import CheckpointError, ConfigError
+from lsacpid.metrics import METRICS_COLUMNS
+
+FIXTURE = Path(__file__).parent / "fixtures" / "short_path.yaml"
+# a tiny network on a short path, 40-step episodes: a few seconds per run
+TINY = [f"path={FIXTURE}", "algo.hidden=16", "algo.batch_size=16", "algo.warmup_steps=41",
+        "env.max_steps=40", "run.eval_every=2", "run.eval_episodes=1", "run.checkpoint_every=1"]
+
+
+def tiny(*extra: str) -> config.Config:
+    return config.compose(TINY + list(extra))
+
+
+def rows(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def without_wall(table: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in table]
+
+
+@pytest.fixture(scope="module")
+def run4(tmp_path_factory) -> Path:
+    """An uninterrupted 4-episode run, shared by the tests below."""
+    run_dir = tmp_path_factory.mktemp("runs") / "run4"
+    runner.train(tiny("run.episodes=4"), run_dir, progress=False)
+    return run_dir
+
+
+def test_train_writes_every_file_with_expected_columns(run4):
+    assert (run4 / "config.yaml").is_file()
+    assert config.load_run_config(run4) == tiny("run.episodes=4", f"run.name={run4.name}",
+                                                f"run.out_dir={run4.parent}")
+    table = rows(run4 / "metrics.csv")
+    assert list(table[0]) == list(METRICS_COLUMNS)
+    assert [int(r["episode"]) for r in table] == [1, 2, 3, 4]
+    steps = [int(r["steps"]) for r in table]
+    assert [int(r["env_steps"]) for r in table] == [sum(steps[: i + 1]) for i in range(4)]
+    assert all(0 < s <= 40 for s in steps)
+    assert all(r["fail_reason"] in ("", "line_lost", "off_track", "step_limit") for r in table)
+    assert all(r["success"] == "1" or r["fail_reason"] for r in table)
+    assert all(0.0 <= float(r["success_rate"]) <= 1.0 for r in table)
+    for r in table:  # losses once warm-up (41 steps) is over, empty cells before
+        assert (r["loss_q"] != "") == (int(r["env_steps"]) >= 41)
+        assert r["loss_q"] == "" or (float(r["loss_q"]) >= 0 and float(r["alpha"]) > 0)
+    assert table[0]["loss_q"] == ""
+    evals = rows(run4 / "eval.csv")
+    assert [int(r["episode"]) for r in evals] == [2, 4] and list(evals[0]) == list(runner.EVAL_COLUMNS)
+    assert (run4 / "checkpoints" / "latest.pt").is_file() and (run4 / "checkpoints" / "best.pt").is_file()
+
+
+def test_resume_after_budget_equals_uninterrupted_run(run4, tmp_path):
+    run_dir = tmp_path / "run2to4"
+    runner.train(tiny("run.episodes=2"), run_dir, progress=False)
+    assert len(rows(run_dir / "metrics.csv")) == 2
+    summary = runner.train(tiny("run.episodes=4"), run_dir, resume=True, progress=False)
+    assert summary["episodes"] == 4
+    assert without_wall(rows(run_dir / "metrics.csv")) == without_wall(rows(run4 / "metrics.csv"))
+    assert rows(run_dir / "eval.csv") == rows(run4 / "eval.csv")
+
+
+def test_resume_after_kill_9_equals_uninterrupted_run(run4, tmp_path):
+    """Kill the training process mid-run; rows written after the last checkpoint are redone."""
+    run_dir = tmp_path / "killed"
+    cfg = tiny("run.episodes=4", "run.checkpoint_every=2")
+    code = ("import sys, torch; torch.set_num_threads(1); from lsacpid import config, runner; "
+            f"runner.train(config.compose({TINY + ['run.episodes=4', 'run.checkpoint_every=2']!r}), "
+            f"{str(run_dir)!r}, progress=False)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    metrics = run_dir / "metrics.csv"
+    while time.time() < deadline and proc.poll() is None:  # kill after episode 3 (checkpoint at 2)
+        if metrics.exists() and len(rows(metrics)) >= 3:
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert 3 <= len(rows(metrics)) < 4, "the kill came too late to test anything"
+    runner.train(cfg, run_dir, resume=True, progress=False)
+    assert without_wall(rows(metrics)) == without_wall(rows(run4 / "metrics.csv"))
+
+
+def test_existing_run_folder_is_never_overwritten(run4):
+    before = (run4 / "metrics.csv").read_bytes()
+    with pytest.raises(ConfigError, match="already exists"):
+        runner.train(tiny("run.episodes=4"), run4, progress=False)
+    assert (run4 / "metrics.csv").read_bytes() == before
+
+
+def test_resume_may_not_change_anything_but_the_budget(run4):
+    with pytest.raises(ConfigError, match="cannot change algo.lam"):
+        runner.train(tiny("run.episodes=6", "algo.lam=0.5"), run4, resume=True, progress=False)
+
+
+def test_corrupt_checkpoint_is_rejected_and_nothing_is_touched(tmp_path):
+    run_dir = tmp_path / "corrupt"
+    runner.train(tiny("run.episodes=1"), run_dir, progress=False)
+    (run_dir / "checkpoints" / "latest.pt").write_bytes(b"not a checkpoint")
+    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    with pytest.raises(CheckpointError, match="latest.pt"):
+        runner.train(tiny("run.episodes=2"), run_dir, resume=True, progress=False)
+    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+
+
+def test_test_run_is_deterministic_and_cached(run4):
+    summary, out, cached = runner.test_run(run4, None, episodes=2, seed=5)
+    assert out == run4 / "test_short_path.csv" and not cached
+    table = rows(out)
+    assert len(table) == 2 and list(table[0]) == list(runner.TEST_COLUMNS) + ["model"]
+    assert summary["trials"] == 2 and summary["successes"] == sum(int(r["success"]) for r in table)
+    again, _, cached = runner.test_run(run4, None, episodes=2, seed=5)
+    assert cached and again == summary
+    other, _, cached = runner.test_run(run4, None, episodes=3, seed=5)
+    assert not cached and other["trials"] == 3 and len(rows(out)) == 3
+    assert rows(run4 / "test_short_path.old1.csv") == table  # the older test is kept
+    assert rows(out)[:2] == table  # same seeds, same deterministic policy: same first trials
