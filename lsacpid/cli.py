@@ -330,35 +330,3 @@ def show_path(
     fig.savefig(out, dpi=110)
     typer.echo(f"{track.name}: {track.length:.2f} m, {len(track.forks)} forks, "
                f"{len(track.interference)} interference items; wrote {out}")
-
-
-# ---- show-path (lsacpid.track, lsacpid.sim)
-
-
-@app.command("show-path")
-@user_errors
-def show_path(
-    path: Annotated[str, typer.Argument(help="A path name under configs/paths/ (path1, path2, path3) or a YAML file.")],
-    out: Annotated[Path, typer.Option(help="PNG to write: the top-down map and the start-pose camera frame.")],
-    overrides: Annotated[
-        Optional[list[str]],
-        typer.Argument(help="Config overrides for the sim and robot (robot.camera.pitch_deg=60 sim.background_gray=128)."),
-    ] = None,
-) -> None:
-    """Draw a path (forks and interference marked) beside the camera frame at its start pose."""
-    from lsacpid.config import compose
-    from lsacpid.sim import Simulation
-    from lsacpid.sim.preview import path_preview
-    from lsacpid.track import load_path
-
-    if not out.parent.is_dir():
-        raise LsacpidError(f"--out: folder does not exist: {out.parent}")
-    if out.suffix.lower() != ".png":
-        raise LsacpidError(f"--out: expected a .png file name, got {out.name}")
-    track = load_path(path)
-    cfg = compose(list(overrides or []))
-    with Simulation(track, cfg.sim, cfg.robot) as sim:
-        fig = path_preview(sim)
-    fig.savefig(out, dpi=110)
-    typer.echo(f"{track.name}: {track.length:.2f} m, {len(track.forks)} forks, "
-               f"{len(track.interference)} interference items; wrote {out}")
