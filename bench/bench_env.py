@@ -1,0 +1,69 @@
+"""Environment steps per second on one core (camera + perception + control), with the time
+per step split into physics, camera render, perception and the rest (noise, control, reward,
+ground-truth checks). Drives path 1 with constant sensible gains, resetting at episode ends.
+
+    .venv/bin/python bench/bench_env.py [--steps 2000] [--path path1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections import defaultdict
+
+import lsacpid.env as env_module
+from lsacpid.control import action_from_gains
+from lsacpid.env import LineFollowEnv
+
+TARGET = 400.0  # env steps/s
+
+
+def timed(fn, name: str, acc: dict):
+    def wrapper(*args, **kwargs):
+        t = time.perf_counter()
+        out = fn(*args, **kwargs)
+        acc[name] += time.perf_counter() - t
+        return out
+
+    return wrapper
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--path", default="path1")
+    args = ap.parse_args()
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
+
+    env = LineFollowEnv(path=args.path)
+    action = action_from_gains([1.0, 0.1, 0.0, 0.0, 0.0, 0.0], env.cfg.control)
+    env.reset(seed=0)
+    for _ in range(50):  # warm-up (renderer built, caches)
+        env.step(action)
+    acc: dict[str, float] = defaultdict(float)
+    env.sim.step = timed(env.sim.step, "physics", acc)
+    env.sim.camera_image = timed(env.sim.camera_image, "render", acc)
+    env_module.perceive = timed(env_module.perceive, "perception", acc)
+
+    episodes, t0 = 0, time.perf_counter()
+    for i in range(args.steps):
+        _, _, term, trunc, _ = env.step(action)
+        if term or trunc:
+            episodes += 1
+            env.reset(seed=i)
+    total = time.perf_counter() - t0  # includes the resets, as training does
+    env.close()
+
+    rate = args.steps / total
+    print(f"env: {args.steps} steps on {args.path} ({episodes} episode ends) in {total:.2f} s, one core")
+    for name in ("physics", "render", "perception"):
+        print(f"  {name:<11} {1e3 * acc[name] / args.steps:6.3f} ms/step")
+    rest = total - sum(acc.values())
+    print(f"  {'rest':<11} {1e3 * rest / args.steps:6.3f} ms/step (noise, control, reward, checks, resets)")
+    print(f"env steps/s: {rate:.0f} (target >= {TARGET:.0f}: {'met' if rate >= TARGET else 'NOT met'})")
+
+
+if __name__ == "__main__":
+    main()

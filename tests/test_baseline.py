@@ -1,0 +1,100 @@
+"""Fixed-gain baseline: gains parsing and files, the seeded search, the CLI command."""
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from lsacpid import baseline as bl
+from lsacpid.cli import app
+from lsacpid.control import ControlConfig, gains_from_action
+from lsacpid.env import LineFollowEnv
+from lsacpid.errors import ConfigError
+
+SHORT = ["env.max_steps=25"]  # episodes end by the step limit after 25 steps: fast
+
+
+@pytest.fixture(scope="module")
+def short_env():
+    e = LineFollowEnv(path="path1", episode={"max_steps": 25})
+    yield e
+    e.close()
+
+
+def test_fixed_gains_policy_is_constant():
+    p = bl.FixedGains([0.1, -0.2, 0.3, 0.0, 1.0, -1.0])
+    assert p.act(np.zeros(13)).dtype == np.float32
+    np.testing.assert_array_equal(p.act(np.ones(13), deterministic=False), p.act(np.zeros(13)))
+
+
+def test_parse_gains_physical_and_action_space():
+    cfg = ControlConfig()
+    np.testing.assert_allclose(bl.parse_gains("1,0.1,0,0,0,0", cfg), [1, 0.1, 0, 0, 0, 0])
+    np.testing.assert_allclose(bl.parse_gains("0,0,0,0,0,0", cfg, action_space=True), gains_from_action(np.zeros(6), cfg))
+    for bad, match in [("1,2", "6"), ("a,b,c,d,e,f", "comma"), ("9,0,0,0,0,0", "kmp=9"), ("nan,0,0,0,0,0", "finite")]:
+        with pytest.raises(ConfigError, match=match):
+            bl.parse_gains(bad, cfg)
+    with pytest.raises(ConfigError, match=r"\[-1, 1\]"):
+        bl.parse_gains("2,0,0,0,0,0", cfg, action_space=True)
+
+
+def test_search_is_seeded_and_ranks_candidates(short_env):
+    start = gains_from_action(np.zeros(6), short_env.cfg.control)
+    a = bl.run_baseline(short_env, "path1", start, episodes=1, seed=3, search=3, search_episodes=1)
+    b = bl.run_baseline(short_env, "path1", start, episodes=1, seed=3, search=3, search_episodes=1)
+    assert [c.index for c in a.search] == [c.index for c in b.search]
+    np.testing.assert_array_equal(a.action, b.action)
+    assert len(a.search) == 3 and a.search[0].score >= a.search[1].score >= a.search[2].score
+    np.testing.assert_array_equal(a.action, a.search[0].action)  # the best one is tested
+    assert a.rows[0]["fail_reason"] == "step_limit" and a.summary["trials"] == 1
+    np.testing.assert_allclose(a.search[[c.index for c in a.search].index(0)].action, np.zeros(6), atol=1e-12)
+
+
+def test_gains_file_round_trip_and_errors(tmp_path, short_env):
+    r = bl.run_baseline(short_env, "path1", np.array(bl.DEFAULT_GAINS), episodes=1, seed=0)
+    f = tmp_path / "g.yaml"
+    f.write_text(bl.gains_file_text({"path1": bl.gains_entry(r, {"candidates": 0})}))
+    cfg = ControlConfig()
+    np.testing.assert_allclose(bl.load_gains(f, "path1", cfg), bl.DEFAULT_GAINS)
+    with pytest.raises(ConfigError, match="no gains for path 'path2'"):
+        bl.load_gains(f, "path2", cfg)
+    data = yaml.safe_load(f.read_text())
+    data["path1"]["gains"]["kxx"] = 1.0
+    f.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match="unknown key 'kxx'"):
+        bl.load_gains(f, "path1", cfg)
+    del data["path1"]["gains"]["kxx"]
+    data["path1"]["gains"]["kmp"] = 50.0
+    f.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match="kmp=50"):
+        bl.load_gains(f, "path1", cfg)
+    f.write_text("path1: [unclosed")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        bl.load_gains(f, "path1", cfg)
+    with pytest.raises(ConfigError, match="not found"):
+        bl.load_gains(tmp_path / "none.yaml", "path1", cfg)
+
+
+def test_report_has_a_row_per_path(short_env):
+    r = bl.run_baseline(short_env, "path1", np.array(bl.DEFAULT_GAINS), episodes=2, seed=0)
+    md = bl.report_markdown([r], "lsacpid baseline path1")
+    row = [line for line in md.splitlines() if line.startswith("| path1 |")]
+    assert len(row) == 1 and "| 0/2 |" in row[0] and "step_limit 2" in row[0] and "| 1.000 | 0.100 |" in row[0]
+
+
+def test_cli_save_load_report_and_no_overwrite(tmp_path):
+    runner = CliRunner()
+    save, report = tmp_path / "gains.yaml", tmp_path / "results.md"
+    res = runner.invoke(app, ["baseline", "path1", *SHORT, "--gains", "1.2,0.1,0,0,0,0", "--episodes", "1",
+                              "--save", str(save), "--report", str(report)])
+    assert res.exit_code == 0, res.output
+    assert "path1: 0/1 success" in res.output and "kmp=1.2" in res.output
+    assert yaml.safe_load(save.read_text())["path1"]["gains"]["kmp"] == pytest.approx(1.2)
+    assert "| path1 | 1.200 |" in report.read_text()
+    res = runner.invoke(app, ["baseline", "path1", *SHORT, "--load", str(save), "--episodes", "1"])
+    assert res.exit_code == 0 and "kmp=1.2" in res.output
+    before = save.read_text()
+    res = runner.invoke(app, ["baseline", "path1", *SHORT, "--episodes", "1", "--save", str(save)])
+    assert res.exit_code == 2 and "exists" in res.output and save.read_text() == before
+    res = runner.invoke(app, ["baseline", "path1", "--gains", "1,0,0,0,0,0", "--load", str(save)])
+    assert res.exit_code == 2 and "not both" in res.output
