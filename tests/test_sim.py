@@ -131,3 +131,33 @@ def test_two_simulations_in_one_process_are_independent():
         assert a.pose()[0] > 0.2
         assert b.pose()[0] == pytest.approx(0.0, abs=1e-3)
     a.close()  # closing twice is harmless
+
+
+@pytest.mark.parametrize("name", ["path2", "path3"])
+def test_forks_and_interference_fool_a_naive_row_centroid(name):
+    """Seen from the line 0.4-0.7 m before each feature, every fork, stain and noise patch pulls
+    some row's dark-pixel centroid > 3 px off the true line, and every gap empties some rows."""
+    track = load_path(name)
+    with Simulation(track) as sim:
+        sim.camera_image()
+        features = [("fork", f.at) for f in track.forks] + [(i.type, i.at) for i in track.interference]
+        for kind, at in features:
+            worst, empty = 0.0, 0
+            for ahead in (0.4, 0.55, 0.7):
+                pose = track.point_at(at - ahead)
+                img = sim.renderer.render(*pose)
+                pts, _ = track.sample((at - ahead + np.arange(0.0, 1.2, 0.002)) % track.length)
+                uv, inside = project_ground_points(sim.camera_cfg, world_to_robot(pose, pts))
+                uv = uv[inside]
+                for row in range(sim.camera_cfg.height):
+                    near = uv[np.abs(uv[:, 1] - row) <= 0.5]
+                    if len(near):
+                        dark = np.flatnonzero(img[row] < 128)
+                        if len(dark) == 0:
+                            empty += 1
+                        else:
+                            worst = max(worst, abs(dark.mean() - near[:, 0].mean()))
+            if kind == "gap":
+                assert empty >= 3, f"{name}: gap at {at} m is not visible"
+            else:
+                assert worst > 3.0, f"{name}: {kind} at {at} m does not disturb a row centroid"

@@ -1,5 +1,6 @@
-# Path 3: sharp corners, 24.05 m: every turn is a 90 deg arc of R = 0.5 m, including a zig-zag
-# (right then left) and a right-hand hairpin; three spur forks, stains, noise and short gaps.
+# Path 3: sharp corners, 24.17 m: 90 deg corners of R = 0.5 m (the tightest radius whose arc the
+# default camera still sees from on the line), a zig-zag (right then left) and a right-hand
+# hairpin of R = 0.6 m; three spur forks, stains, noise and short gaps.
 # Schema: see lsacpid/track.py (angles in degrees, + = left/CCW; `at` is arc length in m).
 name: path3
 start: {x: 0.0, y: 0.0, yaw: 0.0}
@@ -15,13 +16,13 @@ segments:
   - straight: 1.2
   - arc: {radius: 0.5, angle: 90}       # now south
   - straight: 0.8
-  - arc: {radius: 0.5, angle: -90}      # hairpin: right ...
-  - arc: {radius: 0.5, angle: -90}      # ... and right again, now north
+  - arc: {radius: 0.6, angle: -90}      # hairpin: right ...
+  - arc: {radius: 0.6, angle: -90}      # ... and right again, now north
   - straight: 0.8
   - arc: {radius: 0.5, angle: 90}       # now west
-  - straight: 1.8                       # s 18.183 - 19.983
+  - straight: 1.6                       # s 18.497 - 20.097
   - arc: {radius: 0.5, angle: 90}       # now south
-  - straight: 2.5                       # s 20.768 - 23.268
+  - straight: 2.5                       # s 20.882 - 23.382
   - arc: {radius: 0.5, angle: 90}       # now east again
 forks:
   - {at: 1.2, angle: 40, length: 0.5}
