@@ -236,8 +236,10 @@ class LineFollowEnv(gym.Env):
         ep, rng = self.cfg.episode, self.np_random
         gray = to_gray(self.sim.camera_image())
         if ep.image_noise_std > 0:
-            noisy = gray + rng.normal(0.0, ep.image_noise_std, gray.shape)
-            gray = np.clip(noisy, 0, 255).astype(np.uint8)
+            noisy = rng.standard_normal(gray.shape, dtype=np.float32)
+            noisy *= ep.image_noise_std
+            noisy += gray
+            gray = np.clip(noisy, 0, 255, out=noisy).astype(np.uint8)
         self.frame = gray
         p = perceive(gray, self.cfg.perception, self.h_ground)
         v, w = self.sim.measured_velocity()
