@@ -55,7 +55,7 @@ class Candidate:
     action: np.ndarray
     successes: int
     tried: int
-    progress: float  # mean fraction of the lap driven
+    progress: float  # mean fraction of the lap driven (1 for a success)
     mean_abs_em: float
 
     @property
@@ -83,7 +83,8 @@ def score_candidate(env: LineFollowEnv, index: int, action: np.ndarray, episodes
         rows.append(row)
         if not row["success"]:
             break
-    progress = float(np.mean([min(r["distance_m"] / env.track.length, 1.0) for r in rows]))
+    # a successful trial counts as the whole lap, so among successes |e_m| decides
+    progress = float(np.mean([1.0 if r["success"] else min(r["distance_m"] / env.track.length, 1.0) for r in rows]))
     return Candidate(index, np.asarray(action, float), sum(r["success"] for r in rows), len(rows), progress,
                      float(np.mean([r["mean_abs_em"] for r in rows])))
 
