@@ -11,6 +11,7 @@ import pytest
 import torch
 from torch.distributions import Normal, TanhTransform, TransformedDistribution
 
+from lsacpid.agent import lsac as lsac_module
 from lsacpid.agent.lsac import LSAC, LSACConfig, TrainingDiverged
 from lsacpid.agent.networks import squashed_gaussian_log_prob
 from lsacpid.errors import CheckpointError, ConfigError
@@ -102,19 +103,52 @@ def reference_losses(agent: LSAC, obs, act, rew, next_obs, done, eps):
     return j_q, j_v, j_pi
 
 
-def test_single_backward_gives_each_network_the_gradient_of_its_own_loss():
-    agent = filled_agent()
-    batch = [t.clone() for t in agent.buffer.sample(agent.gen)]
+def losses_on(agent: LSAC, batch, eps) -> torch.Tensor:
+    """[J_Q, J_V, J_pi, entropy, alpha] of the agent's training pass (it also fills .grad)."""
+    with torch.no_grad():
+        return agent._compute_gradients(batch, eps)
+
+
+@pytest.mark.parametrize("auto_alpha", [False, True])
+def test_hand_written_gradients_match_autograd_of_the_paper_losses(auto_alpha):
+    agent = filled_agent(auto_alpha=auto_alpha, alpha=0.7)
+    for _ in range(5):  # move V, target V and Adam away from their initial state
+        agent.update()
+    agent.buffer.sample(agent.gen)
+    batch = agent.buffer.as_batch(agent.buffer._batch.clone())
     eps = torch.randn(agent.cfg.batch_size, ACT)
-    total, values = agent._compute_losses(*batch, eps)
-    grads = torch.autograd.grad(total, agent.params)
-    j_q, j_v, j_pi = reference_losses(agent, *batch, eps)
+    values = losses_on(agent, batch, eps)
+    j_q, j_v, j_pi = reference_losses(agent, *batch[1:], eps)
     torch.testing.assert_close(values[:3], torch.stack([j_q, j_v, j_pi]).detach())
     expected = (torch.autograd.grad(j_pi, list(agent.actor.parameters()))
                 + torch.autograd.grad(j_q, list(agent.q.parameters()))
                 + torch.autograd.grad(j_v, list(agent.v.parameters())))
-    for g, e in zip(grads, expected, strict=True):
-        torch.testing.assert_close(g, e, rtol=1e-5, atol=1e-6)
+    for p, e in zip(agent.params, expected):
+        assert e.abs().max() > 0
+        torch.testing.assert_close(p.grad, e, rtol=1e-4, atol=1e-6)
+    if auto_alpha:
+        entropy = values[3]
+        log_alpha = agent.log_alpha.detach().clone().requires_grad_()
+        ref = torch.autograd.grad(-(log_alpha * (-entropy + agent.target_entropy)), log_alpha)[0]
+        torch.testing.assert_close(agent.log_alpha.grad, ref)
+
+
+def test_bf16_matmul_option_gives_nearly_the_same_gradients():
+    if not hasattr(torch.backends.mkldnn, "matmul"):
+        pytest.skip("this torch has no oneDNN matmul precision flag")
+    agent = filled_agent()
+    agent.buffer.sample(agent.gen)
+    batch = agent.buffer.as_batch(agent.buffer._batch.clone())
+    eps = torch.randn(agent.cfg.batch_size, ACT)
+    losses_on(agent, batch, eps)
+    fp32 = [p.grad.clone() for p in agent.params]
+    agent.cfg.cpu_matmul = "bf16"
+    with torch.no_grad(), lsac_module._cpu_matmul("bf16"):
+        agent._compute_gradients(batch, eps)
+    assert torch.backends.mkldnn.matmul.fp32_precision != "bf16"  # restored after the block
+    num = sum((p.grad - g).square().sum() for p, g in zip(agent.params, fp32))
+    den = sum(g.square().sum() for g in fp32)
+    assert (num / den).sqrt() < 0.05
 
 
 def test_losses_fall_on_a_fixed_batch():
@@ -123,20 +157,18 @@ def test_losses_fall_on_a_fixed_batch():
     for obs, rew, nxt, term in stream(256):  # the reward prefers actions near 0.5
         act = rng.uniform(-1, 1, ACT)
         agent.buffer.add(obs, act, rew - 4 * np.sum((act - 0.5) ** 2), nxt, term)
-    data = agent.buffer.data[:256].split(agent.buffer._splits, dim=1)
+    batch = agent.buffer.as_batch(agent.buffer.data[:256].clone())
     eps = torch.randn(256, ACT, generator=torch.Generator().manual_seed(5))
-    before = agent._compute_losses(*data, eps)[1]
-    actor0 = copy.deepcopy(agent.actor)
+    before = losses_on(agent, batch, eps)
+    actor0 = copy.deepcopy(agent.actor.state_dict())
     for _ in range(300):
         agent.update()
-    after = agent._compute_losses(*data, eps)[1]
+    after = losses_on(agent, batch, eps)
     assert after[0] < 0.5 * before[0], (before, after)  # JQ (its target V_psibar(s') moves too)
     assert after[1] < 0.2 * before[1], (before, after)  # JV
     # Jpi: against the final critics, the trained actor beats the initial one
-    trained_pi = after[2]
-    agent.actor, untrained = actor0, agent.actor
-    assert trained_pi < agent._compute_losses(*data, eps)[1][2] - 0.5
-    agent.actor = untrained
+    agent.actor.load_state_dict(actor0)
+    assert after[2] < losses_on(agent, batch, eps)[2] - 0.5
 
 
 def test_polyak_update_of_the_target_value_net():

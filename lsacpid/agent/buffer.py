@@ -10,10 +10,23 @@ the critic bootstraps through it.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import torch
 
 from lsacpid.errors import CheckpointError
+
+
+class Batch(NamedTuple):
+    """A minibatch as views of one tensor; ``obs_act`` is [s | k], the critics' input."""
+
+    obs_act: torch.Tensor
+    obs: torch.Tensor
+    act: torch.Tensor
+    rew: torch.Tensor
+    next_obs: torch.Tensor
+    done: torch.Tensor
 
 
 class ReplayBuffer:
@@ -44,12 +57,17 @@ class ReplayBuffer:
         self.ptr = (self.ptr + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def sample(self, generator: torch.Generator) -> tuple[torch.Tensor, ...]:
-        """A uniform minibatch (with replacement): obs, action, reward, next_obs, done views,
-        shapes (B, obs_dim), (B, act_dim), (B, 1), (B, obs_dim), (B, 1)."""
+    def sample(self, generator: torch.Generator) -> Batch:
+        """A uniform minibatch (with replacement) of views, shapes (B, obs_dim + act_dim),
+        (B, obs_dim), (B, act_dim), (B, 1), (B, obs_dim), (B, 1); valid until the next call."""
         torch.randint(0, self.size, self._idx.shape, generator=generator, out=self._idx)
         torch.index_select(self.data, 0, self._idx, out=self._batch)
-        return self._batch.split(self._splits, dim=1)
+        return self.as_batch(self._batch)
+
+    def as_batch(self, rows: torch.Tensor) -> Batch:
+        """Field views of transition rows (B, width)."""
+        obs, act, rew, next_obs, done = rows.split(self._splits, dim=1)
+        return Batch(rows[:, : self.obs_dim + self.act_dim], obs, act, rew, next_obs, done)
 
     def state_dict(self) -> dict:
         """The filled rows (a copy, so a save does not write the whole preallocated storage)."""

@@ -38,6 +38,7 @@ parameters (and any checkpoint saved earlier) stay as they were.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -49,8 +50,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lsacpid.agent.buffer import ReplayBuffer
-from lsacpid.agent.networks import Actor, QEnsemble, mlp
+from lsacpid.agent.buffer import Batch, ReplayBuffer
+from lsacpid.agent.networks import (LOG_STD_MAX, LOG_STD_MIN, Actor, QEnsemble, ValueNet,
+                                    squashed_gaussian_log_prob)
 from lsacpid.errors import CheckpointError, ConfigError, LsacpidError
 
 CHECKPOINT_FORMAT = "lsacpid-agent-1"
@@ -82,7 +84,7 @@ class LSACConfig:
     reward_scale: float = 1.0
     device: str = "auto"  # auto: CUDA when available, else CPU
     torch_threads: int = 1
-    compile: bool = False  # torch.compile the loss computation
+    cpu_matmul: str = "fp32"  # fp32, or bf16: CPU matrix products in bfloat16 (oneDNN; ~4x on AMX)
 
     def __post_init__(self) -> None:
         positive = ("hidden", "n_hidden_layers", "lr", "batch_size", "buffer_size", "update_every",
@@ -102,6 +104,8 @@ class LSACConfig:
             raise ConfigError(f"agent.buffer_size ({self.buffer_size}) must be >= batch_size ({self.batch_size})")
         if self.device != "auto" and not (self.device == "cpu" or self.device.startswith("cuda")):
             raise ConfigError(f"agent.device must be auto, cpu or cuda[:N], got {self.device!r}")
+        if self.cpu_matmul not in ("fp32", "bf16"):
+            raise ConfigError(f"agent.cpu_matmul must be fp32 or bf16, got {self.cpu_matmul!r}")
 
 
 def resolve_device(name: str) -> torch.device:
@@ -129,8 +133,8 @@ class LSAC:
             torch.manual_seed(seed)
             self.actor = Actor(obs_dim, act_dim, h, n).to(dev)
             self.q = QEnsemble(obs_dim, act_dim, h, n).to(dev)
-            self.v = mlp(obs_dim, 1, h, n).to(dev)
-            self.v_target = mlp(obs_dim, 1, h, n).to(dev)
+            self.v = ValueNet(obs_dim, h, n).to(dev)
+            self.v_target = ValueNet(obs_dim, h, n).to(dev)
         self.v_target.load_state_dict(self.v.state_dict())
         self.v_target.requires_grad_(False)
         self.log_alpha = torch.tensor(float(np.log(cfg.alpha)), device=dev, requires_grad=cfg.auto_alpha)
@@ -145,7 +149,15 @@ class LSAC:
 
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size, cfg.batch_size, dev)
         self._eps = torch.empty(cfg.batch_size, act_dim, device=dev)
-        self._losses = torch.compile(self._compute_losses) if cfg.compile else self._compute_losses
+        # training workspaces: preallocated activations, gradients and noise (no per-step allocation)
+        B = cfg.batch_size
+        self._ws = {"pi": self.actor.workspace(B), "q": self.q.workspace(B),
+                    "q_pi": self.q.workspace(B, input_grad=True), "v": self.v.workspace(B),
+                    "v_target": self.v_target.workspace(B)}
+        self._obs_k_pi = torch.empty(B, obs_dim + act_dim, device=dev)
+        self._g_q_pi = torch.empty(2, B, 1, device=dev)
+        for p in self.params:
+            p.grad = torch.zeros_like(p)
         self.total_steps = 0  # environment steps observed
         self.updates = 0  # gradient steps taken
 
@@ -182,43 +194,67 @@ class LSAC:
         return losses
 
     # ------------------------------------------------------------------ learning
-    def _compute_losses(self, obs, act, rew, next_obs, done, eps):
-        """The three (four with auto alpha) losses of one minibatch, summed, and their values."""
-        cfg = self.cfg
-        alpha = self.log_alpha.detach().exp()
-        with torch.no_grad():
-            # target of (JQ): r + gamma * V_psibar(s'), no bootstrap after a termination
-            q_backup = cfg.reward_scale * rew + cfg.gamma * (1.0 - done) * self.v_target(next_obs)
-        k_pi, log_pi = self.actor.sample(obs, eps)
-        # critics at the sampled action, with their parameters detached: the gradient of (Jpi)
-        # reaches the actor through k_pi only
-        q_pi = self.q(obs, k_pi, detach=True).amin(0)
-        # (JQ): J_Q(theta_i) = E[1/2 (Q_theta_i(s, k) - (r + gamma V_psibar(s')))^2], i = 1, 2
-        loss_q = 0.5 * (self.q(obs, act) - q_backup).square().mean(dim=(1, 2)).sum()
+    def _compute_gradients(self, batch: Batch, eps: torch.Tensor) -> torch.Tensor:
+        """Forward and backward pass of all losses on one minibatch, by hand (see module doc).
+
+        Overwrites every trained parameter's ``.grad``; returns the values
+        [J_Q, J_V, J_pi, entropy, alpha]. ``eps`` is the policy noise (B, act_dim).
+        """
+        cfg, B, A = self.cfg, self.cfg.batch_size, self.act_dim
+        alpha = self.log_alpha.exp()
+        # --- forward ------------------------------------------------------------------
+        # policy sample k = tanh(u), u = mean + std * eps, and log pi(k|s)
+        mean, raw_log_std = self.actor.forward_cached(batch.obs, self._ws["pi"])[0].split(A, dim=1)
+        log_std = raw_log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+        std = log_std.exp()
+        u = torch.addcmul(mean, std, eps)
+        k_pi = torch.tanh(u)
+        log_pi = squashed_gaussian_log_prob(u, eps, log_std)  # (B, 1)
+        self._obs_k_pi[:, : self.obs_dim] = batch.obs
+        self._obs_k_pi[:, self.obs_dim:] = k_pi
+        q_pi = self.q.forward_cached(self._obs_k_pi, self._ws["q_pi"])  # (2, B, 1)
+        q_pi_min, q_pi_argmin = q_pi.min(dim=0)  # (B, 1): min_i Q_theta_i(s, k_pi)
+        q = self.q.forward_cached(batch.obs_act, self._ws["q"])  # (2, B, 1): Q_theta_i(s, k)
+        v = self.v.forward_cached(batch.obs, self._ws["v"])[0]  # (B, 1): V_psi(s)
+        v_next = self.v_target.forward_cached(batch.next_obs, self._ws["v_target"])[0]  # V_psibar(s')
+
+        # (JQ): J_Q(theta_i) = E[1/2 (Q_theta_i(s, k) - (r + gamma V_psibar(s')))^2], i = 1, 2;
+        # no bootstrap after a termination
+        q_err = q - (cfg.reward_scale * batch.rew + cfg.gamma * (1.0 - batch.done) * v_next)
+        loss_q = 0.5 * q_err.square().mean(dim=(1, 2)).sum()
         # (JV): J_V(psi) = E_s[1/2 (V_psi(s) - E_k~pi[Q_theta(s, k) - alpha log pi(k|s)])^2]
-        v_backup = (q_pi - alpha * log_pi).detach()
-        loss_v = 0.5 * (self.v(obs) - v_backup).square().mean()
+        v_err = v - (q_pi_min - alpha * log_pi)
+        loss_v = 0.5 * v_err.square().mean()
         # (Jpi): J_pi(phi) = E_s,eps[alpha log pi(f_phi(eps; s)|s) - Q_theta(s, f_phi(eps; s))]
-        loss_pi = (alpha * log_pi - q_pi).mean()
-        total = loss_q + loss_v + loss_pi
-        entropy = -log_pi.detach().mean()
+        loss_pi = (alpha * log_pi - q_pi_min).mean()
+        entropy = -log_pi.mean()
+
+        # --- backward: each network gets the gradient of its own loss only --------------
+        self.q.backward_cached(self._ws["q"], q_err.div_(B))  # dJ_Q/dQ_i = (Q_i - y) / B
+        self.v.backward_cached(self._ws["v"], v_err.div_(B).unsqueeze(0))  # dJ_V/dV
+        # dJ_pi/dk: through the critic that attains the minimum, with its parameters fixed
+        g_q = self._g_q_pi.zero_().scatter_(0, q_pi_argmin.unsqueeze(0), -1.0 / B)
+        g_k = self.q.backward_cached(self._ws["q_pi"], g_q, param_grads=False)[..., self.obs_dim:].sum(0)
+        # chain rule through k = tanh(u) and log pi: d log pi/du = 2 tanh(u) (the squash
+        # correction), d log pi/d log_std = -1 at fixed eps, du/d mean = 1, du/d log_std = std eps
+        g_u = torch.addcmul(g_k * (1.0 - k_pi.square()), k_pi, alpha * (2.0 / B))
+        g_log_std = (g_u * std * eps - alpha / B) * (raw_log_std == log_std)  # clamp passes inside
+        self.actor.backward_cached(self._ws["pi"], torch.cat([g_u, g_log_std], dim=1).unsqueeze(0))
         if cfg.auto_alpha:
-            # temperature loss: J(alpha) = E[-alpha (log pi + target entropy)] (log alpha form)
-            total = total - self.log_alpha * (self.target_entropy - entropy)
-        values = torch.stack([loss_q.detach(), loss_v.detach(), loss_pi.detach(), entropy, alpha])
-        return total, values
+            # temperature loss J(alpha) = E[-alpha (log pi + target entropy)], in log alpha:
+            # d/d log_alpha of log_alpha * (entropy - target entropy)
+            self.log_alpha.grad.copy_(entropy - self.target_entropy)
+        return torch.stack([loss_q, loss_v, loss_pi, entropy, alpha])
 
     def update(self) -> dict[str, float]:
         """One gradient step of V, both Q and pi (and alpha) on a sampled minibatch, then Polyak."""
-        obs, act, rew, next_obs, done = self.buffer.sample(self.gen)
+        batch = self.buffer.sample(self.gen)
         torch.randn(self._eps.shape, generator=self.gen, out=self._eps)
-        total, values = self._losses(obs, act, rew, next_obs, done, self._eps)
-        self.optimizer.zero_grad(set_to_none=False)
-        total.backward()
-        grad_norms = torch._foreach_norm([p.grad for p in self.params])
-        finite = torch.isfinite(values).all() & torch.isfinite(torch.stack(grad_norms)).all()
+        with torch.no_grad(), _cpu_matmul(self.cfg.cpu_matmul):
+            values = self._compute_gradients(batch, self._eps)
+            grad_norms = torch.stack(torch._foreach_norm([p.grad for p in self.params]))
         q, v, pi, entropy, alpha = values.tolist()
-        if not bool(finite):
+        if not bool(torch.isfinite(values).all() & torch.isfinite(grad_norms).all()):
             raise TrainingDiverged(f"non-finite loss or gradient at update {self.updates + 1} "
                                    f"(q={q}, v={v}, pi={pi}); parameters left unchanged")
         self.optimizer.step()
@@ -353,6 +389,21 @@ def _check_compatible(agent: LSAC, sd: dict) -> None:
             other = theirs.get(key)
             if not isinstance(other, torch.Tensor) or other.shape != tensor.shape:
                 raise CheckpointError(f"checkpoint {name}.{key} is missing or has the wrong shape")
+
+
+@contextlib.contextmanager
+def _cpu_matmul(precision: str):
+    """Inside the block, CPU float32 matrix products run in bfloat16 when ``precision`` is bf16
+    (oneDNN's implicit down-conversion; the tensors, the sums and Adam stay float32)."""
+    if precision == "fp32":
+        yield
+        return
+    flags = torch.backends.mkldnn.matmul
+    old, flags.fp32_precision = flags.fp32_precision, "bf16"
+    try:
+        yield
+    finally:
+        flags.fp32_precision = old
 
 
 def _fast_adam_flags(device: torch.device) -> dict:

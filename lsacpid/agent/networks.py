@@ -1,14 +1,22 @@
-"""The LSAC networks: a tanh-squashed Gaussian actor, a twin-Q ensemble and a state-value MLP.
+"""The LSAC networks: a tanh-squashed Gaussian actor, a twin-Q ensemble and a state-value net.
 
-All three have ``n_hidden_layers`` ReLU layers of width ``hidden`` (the paper: 2 x 256, "3 fully
-connected layers of each network") and PyTorch's default ``nn.Linear`` initialisation
-(weights and biases uniform in +-1/sqrt(fan_in)), the same as Stable-Baselines3.
+Every network is a ``DenseEnsemble``: ``n`` independent MLPs with ``n_hidden_layers`` ReLU
+layers of width ``hidden`` (the paper: 2 x 256, "3 fully connected layers of each network"),
+their weights stacked along a leading member axis, shape (n, in, out), and evaluated with
+batched matrix products. The actor and V are ensembles of one; the twin critics Q_theta1,
+Q_theta2 are one ensemble of two, so both cost one kernel per layer. Initialisation is
+PyTorch's ``nn.Linear`` default (weights and biases uniform in +-1/sqrt(fan_in)), as in
+Stable-Baselines3.
 
-The two critics are one ``QEnsemble``: their weights are stacked along a leading member axis
-and evaluated with batched matrix products, so both Q-functions cost one kernel per layer
-instead of two. ``QEnsemble.forward(..., detach=True)`` evaluates the critics with their
-parameters cut from the graph, which lets the policy loss (Jpi) differentiate through Q with
-respect to the action only; that is what allows one backward pass for all losses in ``lsac.py``.
+Two ways to evaluate:
+
+* ``forward`` is ordinary autograd code, used for acting and by the tests' reference losses;
+* ``forward_cached`` / ``backward_cached`` are the training path: the forward pass writes every
+  layer's output into a preallocated ``Workspace`` and the backward pass applies the chain rule
+  layer by layer (dW = h^T delta, db = sum delta, delta_prev = delta W^T masked by ReLU'),
+  writing straight into each parameter's preallocated ``.grad``. No autograd graph, no
+  allocation of activation-sized tensors per step. ``tests/test_agent.py`` checks these
+  gradients against autograd on the paper's losses.
 """
 
 from __future__ import annotations
@@ -23,17 +31,7 @@ LOG_STD_MIN = -20.0  # bounds of the actor's log standard deviation (as in the o
 LOG_STD_MAX = 2.0
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 _LOG_2 = math.log(2.0)
-
-
-def mlp(in_dim: int, out_dim: int, hidden: int, n_hidden_layers: int) -> nn.Sequential:
-    """``n_hidden_layers`` Linear+ReLU layers of width ``hidden``, then a linear output layer."""
-    layers: list[nn.Module] = []
-    width = in_dim
-    for _ in range(n_hidden_layers):
-        layers += [nn.Linear(width, hidden), nn.ReLU()]
-        width = hidden
-    layers.append(nn.Linear(width, out_dim))
-    return nn.Sequential(*layers)
+_relu_backward_ = torch.ops.aten.threshold_backward.grad_input  # grad * (h > 0), in place
 
 
 def squashed_gaussian_log_prob(u: torch.Tensor, eps: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
@@ -49,57 +47,117 @@ def squashed_gaussian_log_prob(u: torch.Tensor, eps: torch.Tensor, log_std: torc
     return (gauss - tanh_correction).sum(-1, keepdim=True)
 
 
-class Actor(nn.Module):
-    """pi_phi(k|s): a Gaussian over pre-squash actions u whose sample is squashed by tanh."""
+class Workspace:
+    """Preallocated activations and backward buffers of one ``DenseEnsemble`` call site."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: int, n_hidden_layers: int):
+    def __init__(self, net: DenseEnsemble, batch: int, input_grad: bool):
+        n, dims, dev = net.n, net.dims, net.weights[0].device
+        self.out = [torch.empty(n, batch, d, device=dev) for d in dims[1:]]  # layer outputs
+        # delta[l]: gradient w.r.t. the input of layer l (layer 0's only if input_grad)
+        self.delta = [torch.empty(n, batch, d, device=dev) if l or input_grad else None
+                      for l, d in enumerate(dims[:-1])]
+        self.inputs: list[torch.Tensor] = []
+
+
+class DenseEnsemble(nn.Module):
+    """``n`` independent ReLU MLPs ``in_dim -> hidden x n_hidden_layers -> out_dim``."""
+
+    def __init__(self, in_dim: int, out_dim: int, hidden: int, n_hidden_layers: int, n: int = 1):
         super().__init__()
-        self.act_dim = act_dim
-        self.net = mlp(obs_dim, 2 * act_dim, hidden, n_hidden_layers)
-
-    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Mean and clamped log standard deviation of u."""
-        mean, log_std = self.net(obs).split(self.act_dim, dim=-1)
-        return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
-
-    def sample(self, obs: torch.Tensor, eps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Reparameterised sample k = tanh(f_mu(s) + eps * f_sigma(s)) and its log-probability.
-
-        ``eps`` is standard normal noise of shape (batch, act_dim), drawn by the caller from its
-        own generator (so that training is reproducible and checkpointable).
-        """
-        mean, log_std = self(obs)
-        u = mean + log_std.exp() * eps
-        return torch.tanh(u), squashed_gaussian_log_prob(u, eps, log_std)
-
-    def deterministic(self, obs: torch.Tensor) -> torch.Tensor:
-        """The mode of the squashed policy's pre-image: tanh(mean)."""
-        return torch.tanh(self(obs)[0])
-
-
-class QEnsemble(nn.Module):
-    """``n`` independent Q(s, k) MLPs evaluated together; output shape (n, batch, 1)."""
-
-    def __init__(self, obs_dim: int, act_dim: int, hidden: int, n_hidden_layers: int, n: int = 2):
-        super().__init__()
-        dims = [obs_dim + act_dim] + [hidden] * n_hidden_layers + [1]
+        self.n = n
+        self.dims = [in_dim] + [hidden] * n_hidden_layers + [out_dim]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
-        for fan_in, fan_out in zip(dims[:-1], dims[1:]):
+        for fan_in, fan_out in zip(self.dims[:-1], self.dims[1:]):
             bound = 1.0 / math.sqrt(fan_in)  # nn.Linear's default initialisation
             self.weights.append(nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)))
             self.biases.append(nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound)))
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor, detach: bool = False) -> torch.Tensor:
-        """Q-values of all members for a batch of (obs, act); ``detach`` cuts the parameters
-        from the autograd graph (gradients then flow to ``act`` only)."""
-        x = torch.cat([obs, act], dim=-1)
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Outputs of all members, shape (n, batch, out_dim), for x of shape (batch, in_dim)."""
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            if detach:
-                w, b = w.detach(), b.detach()
-            # the first layer broadcasts the one (batch, in) input against every member's weights
-            x = torch.baddbmm(b, x, w) if i else torch.matmul(x, w) + b
+            x = torch.matmul(x, w) + b  # the first layer broadcasts one input to every member
             if i < last:
                 x = torch.relu(x)
         return x
+
+    def workspace(self, batch: int, input_grad: bool = False) -> Workspace:
+        return Workspace(self, batch, input_grad)
+
+    def forward_cached(self, x: torch.Tensor, ws: Workspace) -> torch.Tensor:
+        """``forward`` without autograd, keeping each layer's input in ``ws`` for the backward.
+        Call under ``torch.no_grad()``. x: (batch, in_dim), any row stride."""
+        h = x.expand(self.n, *x.shape)
+        ws.inputs = []
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            ws.inputs.append(h)
+            h = torch.baddbmm(b, h, w, out=ws.out[i])
+            if i < last:
+                h.relu_()
+        return h
+
+    def backward_cached(self, ws: Workspace, grad_out: torch.Tensor, param_grads: bool = True) -> torch.Tensor | None:
+        """Back-propagate d(loss)/d(output) (n, batch, out_dim) through the last ``forward_cached``.
+
+        With ``param_grads`` the parameters' ``.grad`` tensors are overwritten with d(loss)/dW
+        and d(loss)/db. Returns d(loss)/d(input), shape (n, batch, in_dim), when the workspace
+        was made with ``input_grad``; else None.
+        """
+        delta = grad_out
+        for i in reversed(range(len(self.weights))):
+            w, b, h_in = self.weights[i], self.biases[i], ws.inputs[i]
+            if param_grads:
+                torch.bmm(h_in.transpose(1, 2), delta, out=w.grad)
+                torch.sum(delta, dim=1, keepdim=True, out=b.grad)
+            if ws.delta[i] is None:
+                return None
+            delta = torch.bmm(delta, w.transpose(1, 2), out=ws.delta[i])
+            if i:
+                _relu_backward_(delta, h_in, 0.0, grad_input=delta)
+        return delta
+
+
+class Actor(DenseEnsemble):
+    """pi_phi(k|s): a Gaussian over pre-squash actions u, squashed by tanh into [-1, 1]."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: int, n_hidden_layers: int):
+        super().__init__(obs_dim, 2 * act_dim, hidden, n_hidden_layers, n=1)
+        self.act_dim = act_dim
+
+    def dist(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Mean and clamped log standard deviation of u, each (batch, act_dim)."""
+        mean, log_std = self(obs)[0].split(self.act_dim, dim=-1)
+        return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+
+    def sample(self, obs: torch.Tensor, eps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reparameterised k = tanh(f_mu(s) + eps * f_sigma(s)) and log pi(k|s), (batch, 1).
+
+        ``eps`` is standard normal noise (batch, act_dim) drawn by the caller from its own
+        generator, so that training is reproducible and checkpointable.
+        """
+        mean, log_std = self.dist(obs)
+        u = mean + log_std.exp() * eps
+        return torch.tanh(u), squashed_gaussian_log_prob(u, eps, log_std)
+
+    def deterministic(self, obs: torch.Tensor) -> torch.Tensor:
+        """tanh(mean): the squashed mean of the Gaussian."""
+        return torch.tanh(self.dist(obs)[0])
+
+
+class QEnsemble(DenseEnsemble):
+    """The twin critics Q_theta_i(s, k), i = 1, 2; output (2, batch, 1)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: int, n_hidden_layers: int, n: int = 2):
+        super().__init__(obs_dim + act_dim, 1, hidden, n_hidden_layers, n=n)
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:  # type: ignore[override]
+        return super().forward(torch.cat([obs, act], dim=-1))
+
+
+class ValueNet(DenseEnsemble):
+    """The state value V_psi(s) (and its target V_psibar); output (1, batch, 1)."""
+
+    def __init__(self, obs_dim: int, hidden: int, n_hidden_layers: int):
+        super().__init__(obs_dim, 1, hidden, n_hidden_layers, n=1)
