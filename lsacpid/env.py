@@ -207,7 +207,7 @@ class LineFollowEnv(gym.Env):
         self.return_stored += stored
         info = self._info(r, r_lyap, lap_done, reason)
         if terminated or truncated:
-            info.update(self._episode_totals(lap_done, reason))
+            info.update(self._episode_totals())
         return self._obs(), float(stored), terminated, truncated, info
 
     def render(self):
@@ -279,7 +279,7 @@ class LineFollowEnv(gym.Env):
             "step": self.steps,
         }
 
-    def _episode_totals(self, success: bool, reason: str) -> dict[str, Any]:
+    def _episode_totals(self) -> dict[str, Any]:
         return {
             "distance": self.distance,
             "mean_speed": self.mean_speed,
