@@ -400,8 +400,8 @@ def draw_texture(
     line_width: float = 0.025,
     line_gray: int = 0,
     background_gray: int = 255,
-    m_per_px: float = 0.002,
-    margin: float = 1.5,
+    m_per_px: float = 0.0025,
+    margin: float = 1.0,
 ) -> Texture:
     """Rasterise the path (centre-line, forks, interference) with OpenCV onto a background
     covering the path's bounding box plus ``margin`` metres. Edges are hard (no anti-aliasing:
