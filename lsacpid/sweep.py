@@ -28,12 +28,10 @@ Choices:
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import itertools
 import json
 import math
-import os
 import re
 import traceback
 from collections.abc import Callable, Iterator, Sequence
@@ -192,13 +190,10 @@ def default_sweep_name(overrides: Sequence[str], seeds: int) -> str:
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and ``os.replace`` (never half-written)."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with tmp.open("w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    """The runner's atomic text write (temporary file beside ``path``, then ``os.replace``)."""
+    from lsacpid.runner import _atomic_write_text
+
+    _atomic_write_text(path, text)
 
 
 def _lookup(tree: Any, dotted: str) -> Any:
@@ -374,9 +369,6 @@ def _plan(trial: Trial) -> bool | None:
     return (run_dir / "config.yaml").is_file()
 
 
-Submit = Callable[[Sequence[tuple[Trial, bool]], int], Iterator[dict[str, Any]]]
-
-
 def _run_local(jobs: Sequence[tuple[Trial, bool]], workers: int) -> Iterator[dict[str, Any]]:
     """Run the jobs on a spawn-context process pool; yield results as they complete."""
     ctx = get_context("spawn")
@@ -539,25 +531,11 @@ def aggregate(results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def _write_csv(path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> None:
-    import io
-
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: _fmt(row.get(k, "")) for k in columns})
-    _atomic_write(path, buf.getvalue())
-
-
-def _fmt(value: Any) -> Any:
-    if isinstance(value, float):
-        return "" if math.isnan(value) else f"{value:.6g}"
-    return value
-
-
 def write_tables(sweep_dir: Path, results: Sequence[dict[str, Any]]) -> None:
-    """Write ``trials.csv`` (one row per trial) and ``aggregate.csv`` (one per swept value)."""
+    """Write ``trials.csv`` (one row per trial) and ``aggregate.csv`` (one per swept value),
+    atomically, NaN as an empty cell."""
+    from lsacpid.runner import write_csv
+
     keys = _group_keys(results)
     trial_rows = [
         {**{k: r["swept"].get(k, "") for k in keys}, SEED_KEY: r["swept"].get(SEED_KEY, ""), **r}
@@ -566,10 +544,10 @@ def write_tables(sweep_dir: Path, results: Sequence[dict[str, Any]]) -> None:
     trial_cols = [
         "trial_id", *keys, SEED_KEY, "lam", "status", "episodes", *TRIAL_STATS, "wall_s", "error", "run_dir",
     ]
-    _write_csv(sweep_dir / TRIALS_CSV, trial_rows, trial_cols)
+    write_csv(sweep_dir / TRIALS_CSV, trial_cols, trial_rows)
     agg_cols = [*keys, "lam", "n_trials", "n_failed", "n_converged"]
     agg_cols += [f"{s}_{part}" for s in TRIAL_STATS for part in ("mean", "ci_low", "ci_high")]
-    _write_csv(sweep_dir / AGGREGATE_CSV, aggregate(results), [*agg_cols, "errors"])
+    write_csv(sweep_dir / AGGREGATE_CSV, [*agg_cols, "errors"], aggregate(results))
 
 
 # ---------------------------------------------------------------- display

@@ -144,8 +144,8 @@ def test_sweep_2x2_completes_rerun_skips_and_plots(tmp_path):
         assert (run_dir / "metrics.csv").is_file() and (run_dir / "config.yaml").is_file()
         assert r["episodes"] == 2
     rows = read_csv(sweep_dir / AGGREGATE_CSV)
-    assert [(r["algo.lam"], r["lam"], r["n_trials"], r["n_failed"]) for r in rows] == [
-        ("0", "0", "2", "0"), ("1", "1", "2", "0"),
+    assert [(r["algo.lam"], float(r["lam"]), r["n_trials"], r["n_failed"]) for r in rows] == [
+        ("0", 0.0, "2", "0"), ("1", 1.0, "2", "0"),
     ]
     assert len(read_csv(sweep_dir / TRIALS_CSV)) == 4
 
