@@ -41,6 +41,8 @@ def test_bad_config_is_a_config_error():
         Simulation(load_path("path1"), SimConfig(physics_substeps=0))
     with pytest.raises(ConfigError, match="robot.urdf"):
         Simulation(load_path("path1"), robot_cfg=RobotConfig(urdf="nope.urdf"))
+    with pytest.raises(ConfigError, match="robot.camera.pitch_deg"):
+        Simulation(load_path("path1"), camera_cfg=CameraConfig(pitch_deg=20.0))
 
 
 def test_urdf_matches_robot_config():
@@ -161,3 +163,18 @@ def test_forks_and_interference_fool_a_naive_row_centroid(name):
                 assert empty >= 3, f"{name}: gap at {at} m is not visible"
             else:
                 assert worst > 3.0, f"{name}: {kind} at {at} m does not disturb a row centroid"
+
+
+def test_show_path_cli(tmp_path):
+    from typer.testing import CliRunner
+
+    from lsacpid.cli import app
+
+    out = tmp_path / "p3.png"
+    res = CliRunner().invoke(app, ["show-path", "path3", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert out.stat().st_size > 10_000 and "3 forks" in res.output
+    res = CliRunner().invoke(app, ["show-path", "path3", "--out", str(tmp_path / "nope" / "p.png")])
+    assert res.exit_code == 2 and "folder does not exist" in res.output
+    res = CliRunner().invoke(app, ["show-path", "nowhere", "--out", str(out)])
+    assert res.exit_code == 2 and "unknown path 'nowhere'" in res.output

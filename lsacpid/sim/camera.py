@@ -24,6 +24,7 @@ import cv2
 import numpy as np
 import pybullet as p
 
+from lsacpid.errors import ConfigError
 from lsacpid.sim.client import connect_direct
 
 
@@ -39,6 +40,22 @@ class CameraConfig:
     pitch_deg: float = 55.0  # downward tilt of the optical axis from horizontal
     near: float = 0.02
     far: float = 5.0
+
+    def validate(self) -> None:
+        """Raise ``ConfigError`` naming the first out-of-range field. The whole image must look
+        at the ground (pitch > fov / 2), or the top rows have no ground point."""
+        checks = {
+            "width": self.width >= 8,
+            "height": self.height >= 8,
+            "fov_deg": 1.0 <= self.fov_deg <= 150.0,
+            "mount_z": self.mount_z > 0,
+            "pitch_deg": self.fov_deg / 2.0 < self.pitch_deg <= 90.0,
+            "near": 0 < self.near < self.mount_z,
+            "far": self.far > self.near,
+        }
+        for key, ok in checks.items():
+            if not ok:
+                raise ConfigError(f"robot.camera.{key}: out of range ({getattr(self, key)!r})")
 
 
 def intrinsics(cam: CameraConfig) -> np.ndarray:

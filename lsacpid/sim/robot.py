@@ -48,6 +48,7 @@ class RobotConfig:
                 raise ConfigError(f"robot.{key}: must be > 0 (got {getattr(self, key)!r})")
         if not 0 < self.lateral_friction_scale <= 1:
             raise ConfigError(f"robot.lateral_friction_scale: must be in (0, 1] (got {self.lateral_friction_scale!r})")
+        self.camera.validate()
 
     def urdf_path(self) -> Path:
         """The URDF file: an asset name or a path."""
