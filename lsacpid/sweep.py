@@ -410,7 +410,8 @@ def _run_ray(
     local = address in (None, "", "local")
     try:
         if local:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, logging_level="warning")
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False,
+                     logging_level="warning")
         else:
             ray.init(address=address, log_to_driver=False, logging_level="warning")
     except (ConnectionError, ValueError, RuntimeError) as exc:
