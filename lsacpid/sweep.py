@@ -248,7 +248,8 @@ def _base_result(trial: Trial) -> dict[str, Any]:
 def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
     """Train one trial and leave a marker: ``DONE.json`` on success, ``ERROR.txt`` on failure.
 
-    Runs in a worker (process pool or Ray task): one torch thread, no progress bar. Never
+    Runs in a worker (process pool or Ray task): one torch thread (the workers are the
+    parallelism), no progress bar. Never
     raises for a failing run; the failure is returned as ``status='failed'`` with the message.
     """
     run_dir = Path(trial.run_dir)
@@ -281,13 +282,6 @@ def _write_error(run_dir: Path, text: str) -> None:
         _atomic_write(run_dir / ERROR_FILE, text)
     except OSError:
         pass
-
-
-def _init_worker() -> None:
-    """Process-pool initializer: one torch thread per worker (the pool is the parallelism)."""
-    import torch
-
-    torch.set_num_threads(1)
 
 
 # ---------------------------------------------------------------- driver side
@@ -372,7 +366,7 @@ def _plan(trial: Trial) -> bool | None:
 def _run_local(jobs: Sequence[tuple[Trial, bool]], workers: int) -> Iterator[dict[str, Any]]:
     """Run the jobs on a spawn-context process pool; yield results as they complete."""
     ctx = get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         futures = {pool.submit(run_trial, t, resume): t for t, resume in jobs}
         try:
             for fut in as_completed(futures):
