@@ -76,7 +76,7 @@ def sweep_lambda(
     workers: Annotated[int, typer.Option(help="Parallel trials (local processes / local Ray CPUs).")] = 1,
     name: Annotated[Optional[str], typer.Option(help="Sweep folder name (default: derived from the overrides).")] = None,
     root: Annotated[Path, typer.Option(help="Parent folder of sweep folders.")] = Path("runs/sweeps"),
-    config_dir: Annotated[Optional[str], typer.Option(help="Extra config folder searched before the packaged one.")] = None,
+    config_dir: Annotated[Optional[str], typer.Option(help="Extra config folder searched after the shipped configs/.")] = None,
     backend: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
     address: Annotated[Optional[str], typer.Option(help="Ray address (auto, host:port, ray://...); local or none starts one.")] = None,
 ) -> None:
