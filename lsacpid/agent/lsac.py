@@ -152,10 +152,9 @@ class LSAC:
         # training workspaces: preallocated activations, gradients and noise (no per-step allocation)
         B = cfg.batch_size
         self._ws = {"pi": self.actor.workspace(B), "q": self.q.workspace(B),
-                    "q_pi": self.q.workspace(B, input_grad=True), "v": self.v.workspace(B),
+                    "q_pi": self.q.workspace(B), "v": self.v.workspace(B),
                     "v_target": self.v_target.workspace(B)}
         self._obs_k_pi = torch.empty(B, obs_dim + act_dim, device=dev)
-        self._g_q_pi = torch.empty(2, B, 1, device=dev)
         for p in self.params:
             p.grad = torch.zeros_like(p)
         self.total_steps = 0  # environment steps observed
@@ -232,9 +231,8 @@ class LSAC:
         # --- backward: each network gets the gradient of its own loss only --------------
         self.q.backward_cached(self._ws["q"], q_err.div_(B))  # dJ_Q/dQ_i = (Q_i - y) / B
         self.v.backward_cached(self._ws["v"], v_err.div_(B).unsqueeze(0))  # dJ_V/dV
-        # dJ_pi/dk: through the critic that attains the minimum, with its parameters fixed
-        g_q = self._g_q_pi.zero_().scatter_(0, q_pi_argmin.unsqueeze(0), -1.0 / B)
-        g_k = self.q.backward_cached(self._ws["q_pi"], g_q, param_grads=False)[..., self.obs_dim:].sum(0)
+        # dJ_pi/dk = -(1/B) d min_i Q_i(s, k)/dk: through the minimising critic, parameters fixed
+        g_k = self.q.min_input_grad(self._ws["q_pi"], q_pi_argmin[:, 0])[:, self.obs_dim:].mul_(-1.0 / B)
         # chain rule through k = tanh(u) and log pi: d log pi/du = 2 tanh(u) (the squash
         # correction), d log pi/d log_std = -1 at fixed eps, du/d mean = 1, du/d log_std = std eps
         g_u = torch.addcmul(g_k * (1.0 - k_pi.square()), k_pi, alpha * (2.0 / B))

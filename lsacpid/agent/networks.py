@@ -50,12 +50,11 @@ def squashed_gaussian_log_prob(u: torch.Tensor, eps: torch.Tensor, log_std: torc
 class Workspace:
     """Preallocated activations and backward buffers of one ``DenseEnsemble`` call site."""
 
-    def __init__(self, net: DenseEnsemble, batch: int, input_grad: bool):
+    def __init__(self, net: DenseEnsemble, batch: int):
         n, dims, dev = net.n, net.dims, net.weights[0].device
         self.out = [torch.empty(n, batch, d, device=dev) for d in dims[1:]]  # layer outputs
-        # delta[l]: gradient w.r.t. the input of layer l (layer 0's only if input_grad)
-        self.delta = [torch.empty(n, batch, d, device=dev) if l or input_grad else None
-                      for l, d in enumerate(dims[:-1])]
+        # delta[l]: gradient w.r.t. the input of hidden-fed layer l >= 1 (none for the net input)
+        self.delta = [None] + [torch.empty(n, batch, d, device=dev) for d in dims[1:-1]]
         self.inputs: list[torch.Tensor] = []
 
 
@@ -82,8 +81,8 @@ class DenseEnsemble(nn.Module):
                 x = torch.relu(x)
         return x
 
-    def workspace(self, batch: int, input_grad: bool = False) -> Workspace:
-        return Workspace(self, batch, input_grad)
+    def workspace(self, batch: int) -> Workspace:
+        return Workspace(self, batch)
 
     def forward_cached(self, x: torch.Tensor, ws: Workspace) -> torch.Tensor:
         """``forward`` without autograd, keeping each layer's input in ``ws`` for the backward.
@@ -98,25 +97,17 @@ class DenseEnsemble(nn.Module):
                 h.relu_()
         return h
 
-    def backward_cached(self, ws: Workspace, grad_out: torch.Tensor, param_grads: bool = True) -> torch.Tensor | None:
-        """Back-propagate d(loss)/d(output) (n, batch, out_dim) through the last ``forward_cached``.
-
-        With ``param_grads`` the parameters' ``.grad`` tensors are overwritten with d(loss)/dW
-        and d(loss)/db. Returns d(loss)/d(input), shape (n, batch, in_dim), when the workspace
-        was made with ``input_grad``; else None.
-        """
+    def backward_cached(self, ws: Workspace, grad_out: torch.Tensor) -> None:
+        """Back-propagate d(loss)/d(output) (n, batch, out_dim) through the last ``forward_cached``
+        into ``ws``, overwriting the parameters' ``.grad`` with d(loss)/dW and d(loss)/db."""
         delta = grad_out
         for i in reversed(range(len(self.weights))):
             w, b, h_in = self.weights[i], self.biases[i], ws.inputs[i]
-            if param_grads:
-                torch.bmm(h_in.transpose(1, 2), delta, out=w.grad)
-                torch.sum(delta, dim=1, keepdim=True, out=b.grad)
-            if ws.delta[i] is None:
-                return None
-            delta = torch.bmm(delta, w.transpose(1, 2), out=ws.delta[i])
+            torch.bmm(h_in.transpose(1, 2), delta, out=w.grad)
+            torch.sum(delta, dim=1, keepdim=True, out=b.grad)
             if i:
+                delta = torch.bmm(delta, w.transpose(1, 2), out=ws.delta[i])
                 _relu_backward_(delta, h_in, 0.0, grad_input=delta)
-        return delta
 
 
 class Actor(DenseEnsemble):
@@ -154,6 +145,23 @@ class QEnsemble(DenseEnsemble):
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:  # type: ignore[override]
         return super().forward(torch.cat([obs, act], dim=-1))
+
+    def min_input_grad(self, ws: Workspace, argmin: torch.Tensor) -> torch.Tensor:
+        """d min_i Q_i / d(input), (batch, in_dim), after ``forward_cached`` into ``ws``.
+
+        The minimum's gradient flows through one critic per row (``argmin``, shape (batch,)),
+        so each member back-propagates only its own rows: half the work of a full backward.
+        Parameters get no gradient.
+        """
+        grad = torch.empty(argmin.shape[0], self.dims[0], device=argmin.device)
+        for i in range(self.n):
+            rows = torch.nonzero(argmin == i).squeeze(1)
+            delta = self.weights[-1][i].t().expand(rows.shape[0], -1)  # d Q_i / d h_last
+            for layer in reversed(range(len(self.weights) - 1)):
+                delta = delta * (ws.inputs[layer + 1][i].index_select(0, rows) > 0)  # ReLU'
+                delta = delta @ self.weights[layer][i].t()
+            grad.index_copy_(0, rows, delta)
+        return grad
 
 
 class ValueNet(DenseEnsemble):
