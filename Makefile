@@ -20,6 +20,16 @@ $(STAMP): pyproject.toml
 test: install
 	$(PY) -m pytest
 
+# A few-minute end-to-end run on path 1: train (reduced budget) -> test -> plot. Each call
+# writes a new run folder runs/demo_<time>/ (run folders are never overwritten).
+DEMO := runs/demo_$(shell date +%Y%m%d_%H%M%S)
+demo: install
+	$(VENV)/bin/lsacpid train path=path1 run.name=$(notdir $(DEMO)) run.episodes=12 \
+		run.eval_every=6 run.eval_episodes=2
+	$(VENV)/bin/lsacpid test $(DEMO) --path path1 --episodes 5
+	$(VENV)/bin/lsacpid plot $(DEMO)
+	@echo "demo results in $(DEMO)/: config.yaml, metrics.csv, eval.csv, test_path1.csv, checkpoints/, plots/"
+
 bench: install
 	for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 

@@ -164,6 +164,18 @@ def train(
     )
 
 
+@app.command("config")
+@user_errors
+def show_config(
+    overrides: Annotated[Optional[list[str]], typer.Argument(help="Hydra overrides, as for train.")] = None,
+    config_dir: Annotated[Optional[Path], typer.Option(help="Extra config folder searched after the shipped configs/.")] = None,
+) -> None:
+    """Print the resolved, validated config that `train` with these overrides would use."""
+    from lsacpid.config import compose, to_yaml
+
+    typer.echo(to_yaml(compose(list(overrides or []), None if config_dir is None else str(config_dir))), nl=False)
+
+
 def _summary_line(name: str, s: dict) -> str:
     steps = "-" if s["mean_steps"] != s["mean_steps"] else f"{s['mean_steps']:.0f}"
     return (f"{name}: {s['successes']}/{s['trials']} success, mean |e_m| {s['mean_abs_em']:.3f}, "

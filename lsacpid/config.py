@@ -82,8 +82,7 @@ class RunConfig:
             raise ConfigError(f"run.name must be a folder name, got {self.name!r}")
 
 
-def _fields_without(cls: type, drop: tuple[str, ...], name: str, extra: list | None = None,
-                    bases: tuple = ()) -> type:
+def _fields_without(cls: type, drop: tuple[str, ...], name: str, extra: list | None = None) -> type:
     """A dataclass with ``cls``'s fields minus ``drop`` (defaults kept), plus ``extra``."""
     spec = []
     for f in dataclasses.fields(cls):
@@ -93,14 +92,13 @@ def _fields_without(cls: type, drop: tuple[str, ...], name: str, extra: list | N
             spec.append((f.name, f.type, field(default=f.default)))
         else:
             spec.append((f.name, f.type, field(default_factory=f.default_factory)))
-    return dataclasses.make_dataclass(name, spec + (extra or []), bases=bases)
+    return dataclasses.make_dataclass(name, spec + (extra or []))
 
 
-#: ``algo`` node: the agent's hyperparameters plus the algorithm's name and λ.
-AlgoConfig = dataclasses.make_dataclass(
-    "AlgoConfig", [("name", str, field(default="lsac")), ("lam", float, field(default=1.0))],
-    bases=(LSACConfig,),
-)
+#: ``algo`` node: the agent's hyperparameters (but its thread count, which is
+#: ``run.torch_threads``) plus the algorithm's name and λ; checked by ``agent_config``.
+AlgoConfig = _fields_without(LSACConfig, ("torch_threads",), "AlgoConfig",
+                             [("name", str, field(default="lsac")), ("lam", float, field(default=1.0))])
 #: ``reward`` node: ``RewardConfig`` without λ and γ (they come from ``algo``).
 RewardNode = _fields_without(RewardConfig, ("lam", "gamma"), "RewardNode")
 
@@ -159,8 +157,6 @@ def validate(raw: DictConfig | dict) -> Config:
         cfg = OmegaConf.to_object(merged)
     except OmegaConfBaseException as exc:
         raise ConfigError(_omegaconf_message(exc)) from None
-    except ConfigError as exc:
-        raise ConfigError(str(exc).replace("agent.", "algo.", 1)) from None
     assert isinstance(cfg, Config)
     if cfg.algo.lam < 0:
         raise ConfigError(f"algo.lam must be >= 0, got {cfg.algo.lam}")
@@ -208,7 +204,8 @@ def load_run_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] 
 # ---------------------------------------------------------------------------- module configs
 def agent_config(cfg: Config) -> LSACConfig:
     """The agent's ``LSACConfig`` from the ``algo`` node (run.torch_threads wins)."""
-    values = {f.name: getattr(cfg.algo, f.name) for f in dataclasses.fields(LSACConfig)}
+    values = {f.name: getattr(cfg.algo, f.name) for f in dataclasses.fields(LSACConfig)
+              if f.name != "torch_threads"}
     values["torch_threads"] = cfg.run.torch_threads
     try:
         return LSACConfig(**values)

@@ -83,7 +83,7 @@ def test_resume_after_kill_9_equals_uninterrupted_run(run4, tmp_path):
             f"runner.train(config.compose({TINY + ['run.episodes=4', 'run.checkpoint_every=2']!r}), "
             f"{str(run_dir)!r}, progress=False)")
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
+    deadline = time.time() + 600  # generous: a loaded machine starts python slowly
     metrics = run_dir / "metrics.csv"
     while time.time() < deadline and proc.poll() is None:  # kill after episode 3 (checkpoint at 2)
         if metrics.exists() and len(rows(metrics)) >= 3:
@@ -91,7 +91,7 @@ def test_resume_after_kill_9_equals_uninterrupted_run(run4, tmp_path):
         time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert 3 <= len(rows(metrics)) < 4, "the kill came too late to test anything"
+    assert len(rows(metrics)) == 3, f"killed after {len(rows(metrics))} rows, not 3: nothing tested"
     runner.train(cfg, run_dir, resume=True, progress=False)
     assert without_wall(rows(metrics)) == without_wall(rows(run4 / "metrics.csv"))
 
