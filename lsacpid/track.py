@@ -382,6 +382,7 @@ class Texture:
     x_min: float
     y_max: float
     m_per_px: float
+    background_gray: int = 255
 
     @property
     def extent(self) -> tuple[float, float, float, float]:
@@ -410,7 +411,9 @@ def draw_texture(
     pts = np.vstack([track.centreline, *spurs]) if spurs else track.centreline
     lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
     w, h = (int(math.ceil(v)) for v in (hi - lo) / m_per_px)
-    tex = Texture(np.full((h, w), background_gray, np.uint8), float(lo[0]), float(lo[1] + h * m_per_px), m_per_px)
+    tex = Texture(
+        np.full((h, w), background_gray, np.uint8), float(lo[0]), float(lo[1] + h * m_per_px), m_per_px, background_gray
+    )
 
     shift = 4  # sub-pixel precision bits for cv2 drawing
     scale = float(1 << shift)

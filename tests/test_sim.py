@@ -178,3 +178,13 @@ def test_show_path_cli(tmp_path):
     assert res.exit_code == 2 and "folder does not exist" in res.output
     res = CliRunner().invoke(app, ["show-path", "nowhere", "--out", str(out)])
     assert res.exit_code == 2 and "unknown path 'nowhere'" in res.output
+
+
+def test_grey_background_and_beyond_the_texture():
+    track = load_path("path1")
+    with Simulation(track, SimConfig(background_gray=128, line_gray=20)) as sim:
+        img = sim.camera_image()
+        assert set(np.unique(img)) <= {20, 128}
+        assert (img == 20).sum() > 100 and (img == 128).sum() > 2000
+        sim.reset((50.0, 50.0, 0.0))  # far outside the drawn texture: plain background
+        assert (sim.camera_image() == 128).all()

@@ -155,46 +155,80 @@ def projection_matrix(cam: CameraConfig) -> np.ndarray:
     )
 
 
+TILE_M = 0.15  # ground tile edge, m: small enough that no tile in view reaches behind the camera
+
+
+def ink_tiles(texture, tile_m: float = TILE_M) -> tuple[np.ndarray, np.ndarray]:
+    """Quads (N, 4, 3) world vertices and (N, 4, 2) texture coordinates of the square tiles of
+    the texture that hold anything but background (within 2 texels: TinyRenderer's nearest-texel
+    lookup may land one texel off at a tile edge). Tiles overlap by 1 mm so no crack shows."""
+    n = max(int(round(tile_m / texture.m_per_px)), 1)
+    ink = cv2.dilate((texture.image != texture.background_gray).astype(np.uint8), np.ones((5, 5), np.uint8))
+    h, w = ink.shape
+    hb, wb = -(-h // n), -(-w // n)
+    padded = np.zeros((hb * n, wb * n), np.uint8)
+    padded[:h, :w] = ink
+    rows, cols = np.nonzero(padded.reshape(hb, n, wb, n).any(axis=(1, 3)))
+    x0, x1, y0, y1 = texture.extent
+    eps = 0.001
+    xa = x0 + cols * n * texture.m_per_px - eps
+    xb = np.minimum(x0 + (cols + 1) * n * texture.m_per_px, x1) + eps
+    yb = y1 - rows * n * texture.m_per_px + eps
+    ya = np.maximum(y1 - (rows + 1) * n * texture.m_per_px, y0) - eps
+    quads = np.stack([np.column_stack(c) for c in ((xa, ya), (xb, ya), (xb, yb), (xa, yb))], axis=1)
+    # PyBullet/TinyRenderer texture coordinates: v = 0 is the image's bottom row
+    uv = np.stack([(quads[..., 0] - x0) / (x1 - x0), (quads[..., 1] - y0) / (y1 - y0)], axis=-1)
+    return np.concatenate([quads, np.zeros(quads.shape[:2] + (1,))], axis=-1), uv
+
+
 class GroundRenderer:
     """Renders the camera view of a textured ground plane in its own PyBullet DIRECT client.
 
-    The client holds nothing but one textured quad covering the texture's extent (the robot lives
-    in the physics client), so rendering costs only the ground's pixels. Lighting is ambient
-    only, so a texture gray level g renders as g; outside the quad the renderer's clear colour
-    (white) shows. ``render`` returns an (H, W) uint8 grayscale image, row 0 at the top."""
+    The client holds nothing but the ground (the robot lives in the physics client), so rendering
+    costs only ground pixels; and only the tiles of the texture that carry ink (line, forks,
+    stains) are geometry. Pixels that no tile covers (depth buffer at the far plane) are filled
+    with the background gray afterwards, which is exact for a uniform background, extends it
+    beyond the texture, and skips TinyRenderer's shading of most of the image (about 2x faster
+    than one quad for the whole ground, whose triangles are also clipped at the camera).
+    Lighting is ambient only, so a texture gray level g renders as g. ``render`` returns an
+    (H, W) uint8 grayscale image, row 0 at the top."""
 
     def __init__(self, texture, cam: CameraConfig) -> None:
-        """``texture``: an ``lsacpid.track.Texture`` (grayscale image + placement)."""
+        """``texture``: an ``lsacpid.track.Texture`` (grayscale image, placement, background)."""
         self.cam = cam
+        self.background = int(texture.background_gray)
         self.client = connect_direct()
-        fd, tmp = tempfile.mkstemp(suffix=".bmp", prefix="lsacpid_ground_")
-        os.close(fd)
-        try:
-            cv2.imwrite(tmp, cv2.cvtColor(texture.image, cv2.COLOR_GRAY2BGR))
-            tex_id = self.client.loadTexture(tmp)
-        finally:
-            os.unlink(tmp)
-        x0, x1, y0, y1 = texture.extent
-        # PyBullet/TinyRenderer texture coordinates: v = 0 is the image's bottom row
-        verts = [[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]]
-        uvs = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
-        vis = self.client.createVisualShape(
-            p.GEOM_MESH, vertices=verts, indices=[0, 1, 2, 0, 2, 3], uvs=uvs, normals=[[0.0, 0.0, 1.0]] * 4
-        )
-        body = self.client.createMultiBody(0, -1, vis)
-        self.client.changeVisualShape(body, -1, textureUniqueId=tex_id, rgbaColor=[1, 1, 1, 1])
+        quads, uv = ink_tiles(texture)
+        if len(quads):
+            fd, tmp = tempfile.mkstemp(suffix=".bmp", prefix="lsacpid_ground_")
+            os.close(fd)
+            try:
+                cv2.imwrite(tmp, cv2.cvtColor(texture.image, cv2.COLOR_GRAY2BGR))
+                tex_id = self.client.loadTexture(tmp)
+            finally:
+                os.unlink(tmp)
+            k = 4 * np.arange(len(quads))[:, None] + np.array([0, 1, 2, 0, 2, 3])
+            vis = self.client.createVisualShape(
+                p.GEOM_MESH, vertices=quads.reshape(-1, 3).tolist(), indices=k.ravel().tolist(),
+                uvs=uv.reshape(-1, 2).tolist(), normals=[[0.0, 0.0, 1.0]] * (4 * len(quads)),
+            )
+            body = self.client.createMultiBody(0, -1, vis)
+            self.client.changeVisualShape(body, -1, textureUniqueId=tex_id, rgbaColor=[1, 1, 1, 1])
         self._proj = projection_matrix(cam).T.ravel().tolist()  # PyBullet wants column-major
 
     def render(self, x: float, y: float, yaw: float) -> np.ndarray:
         """The camera image of a robot at planar pose (x, y, yaw): (H, W) uint8 grayscale."""
         view = view_matrix(self.cam, x, y, yaw).T.ravel().tolist()
-        _, _, rgba, _, _ = self.client.getCameraImage(
+        shape = (self.cam.height, self.cam.width)
+        _, _, rgba, depth, _ = self.client.getCameraImage(
             self.cam.width, self.cam.height, view, self._proj,
             lightDirection=[0.0, 0.0, 1.0], lightAmbientCoeff=1.0, lightDiffuseCoeff=0.0,
             lightSpecularCoeff=0.0, shadow=0,
             renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
         )
-        return np.ascontiguousarray(np.reshape(rgba, (self.cam.height, self.cam.width, 4))[:, :, 0])
+        img = np.reshape(rgba, shape + (4,))[:, :, 0].copy()
+        img[np.reshape(depth, shape) >= 1.0] = self.background
+        return img
 
     def close(self) -> None:
         """Disconnect the render client (idempotent)."""
