@@ -1,6 +1,6 @@
 """Environment steps per second on one core (camera + perception + control), with the time
 per step split into physics, camera render, perception and the rest (noise, control, reward,
-ground-truth checks). Drives path 1 with constant sensible gains, resetting at episode ends.
+ground-truth checks), and steps per CPU second (less sensitive to other load on the machine). Drives path 1 with constant sensible gains, resetting at episode ends.
 
     .venv/bin/python bench/bench_env.py [--steps 2000] [--path path1]
 """
@@ -47,13 +47,14 @@ def main() -> None:
     env.sim.camera_image = timed(env.sim.camera_image, "render", acc)
     env_module.perceive = timed(env_module.perceive, "perception", acc)
 
-    episodes, t0 = 0, time.perf_counter()
+    episodes, t0, c0 = 0, time.perf_counter(), time.process_time()
     for i in range(args.steps):
         _, _, term, trunc, _ = env.step(action)
         if term or trunc:
             episodes += 1
             env.reset(seed=i)
     total = time.perf_counter() - t0  # includes the resets, as training does
+    cpu = time.process_time() - c0  # less sensitive than wall time to other load on the machine
     env.close()
 
     rate = args.steps / total
@@ -62,7 +63,8 @@ def main() -> None:
         print(f"  {name:<11} {1e3 * acc[name] / args.steps:6.3f} ms/step")
     rest = total - sum(acc.values())
     print(f"  {'rest':<11} {1e3 * rest / args.steps:6.3f} ms/step (noise, control, reward, checks, resets)")
-    print(f"env steps/s: {rate:.0f} (target >= {TARGET:.0f}: {'met' if rate >= TARGET else 'NOT met'})")
+    print(f"env steps per CPU second: {args.steps / cpu:.0f} (CPU {cpu:.2f} s for {total:.2f} s wall)")
+    print(f"env steps/s: {rate:.0f} wall (target >= {TARGET:.0f}: {'met' if rate >= TARGET else 'NOT met'})")
 
 
 if __name__ == "__main__":
