@@ -1,6 +1,7 @@
 """Environment steps per second on one core (camera + perception + control), with the time
 per step split into physics, camera render, perception and the rest (noise, control, reward,
-ground-truth checks), and steps per CPU second (less sensitive to other load on the machine). Drives path 1 with constant sensible gains, resetting at episode ends.
+ground-truth checks), as CPU time of this process, which other load on the machine disturbs
+less than the wall clock. Drives path 1 with constant sensible gains, resetting at episode ends.
 
     .venv/bin/python bench/bench_env.py [--steps 2000] [--path path1]
 """
@@ -21,9 +22,9 @@ TARGET = 400.0  # env steps/s
 
 def timed(fn, name: str, acc: dict):
     def wrapper(*args, **kwargs):
-        t = time.perf_counter()
+        t = time.process_time()
         out = fn(*args, **kwargs)
-        acc[name] += time.perf_counter() - t
+        acc[name] += time.process_time() - t
         return out
 
     return wrapper
@@ -59,12 +60,13 @@ def main() -> None:
 
     rate = args.steps / total
     print(f"env: {args.steps} steps on {args.path} ({episodes} episode ends) in {total:.2f} s, one core")
+    print("CPU time per step:")
     for name in ("physics", "render", "perception"):
-        print(f"  {name:<11} {1e3 * acc[name] / args.steps:6.3f} ms/step")
-    rest = total - sum(acc.values())
-    print(f"  {'rest':<11} {1e3 * rest / args.steps:6.3f} ms/step (noise, control, reward, checks, resets)")
-    print(f"env steps per CPU second: {args.steps / cpu:.0f} (CPU {cpu:.2f} s for {total:.2f} s wall)")
-    print(f"env steps/s: {rate:.0f} wall (target >= {TARGET:.0f}: {'met' if rate >= TARGET else 'NOT met'})")
+        print(f"  {name:<11} {1e3 * acc[name] / args.steps:6.3f} ms")
+    rest = cpu - sum(acc.values())
+    print(f"  {'rest':<11} {1e3 * rest / args.steps:6.3f} ms (noise, control, reward, checks, resets)")
+    print(f"env steps/s: {rate:.0f} wall, {args.steps / cpu:.0f} per CPU second "
+          f"(target >= {TARGET:.0f}; wall is what counts on an idle machine)")
 
 
 if __name__ == "__main__":
