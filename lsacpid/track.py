@@ -114,7 +114,11 @@ def wrap_angle(a: float) -> float:
 
 @dataclass
 class Track:
-    """A closed path: primitives, sampled centre-line, and ground-truth queries."""
+    """A closed path: primitives, sampled centre-line, and ground-truth queries.
+
+    Derived attributes: ``length`` (m); ``s`` (N+1,) sample arc lengths, uniform, about 1 cm
+    apart, from 0 to ``length``; ``centreline`` (N+1, 2) and ``headings`` (N+1,) the exact points
+    and directions there (the last sample closes the loop onto the first)."""
 
     name: str
     start_pose: tuple[float, float, float]  # x, y, yaw (rad)
