@@ -68,8 +68,9 @@ class PerceptionConfig:
     max_seed_px: int = 24
     search_px: int = 6  # left/right neighbourhood beyond the expected line edges
     max_gap_rows: int = 6  # bridge gaps of up to this many rows
-    direction_rows: int = 6  # seed points used to extrapolate the direction of travel
-    edge_tol_px: float = 1.0  # a run edge beyond the predicted one by more: a junction, cut it
+    direction_rows: int = 12  # seed points fitted to extrapolate the direction of travel
+    edge_tol_px: float = 1.0  # a run wider than expected by more starts a junction (fork, spur)
+    max_junction_rows: int = 30  # a junction lasting longer is taken as the line itself
     stop_at_border: bool = True  # stop when the line leaves through the image side
     min_rows: int = 3  # a grown region spanning fewer rows is a stain; seek a new seed above
     min_span_m: float = 0.05  # curvature undefined (0) below this ground span
@@ -160,19 +161,24 @@ def row_runs(dark: np.ndarray, min_width: int) -> tuple[list[int], list[int], li
     return offsets.tolist(), starts.tolist(), ends.tolist()
 
 
-def _direction(us: list[float], vs: list[int], n: int) -> tuple[float, float]:
-    """Direction of travel at the last seed point: slope du/dr and its rate d2u/dr2, r = rows
-    upward, from two consecutive windows of ``n`` seed points (slope only while fewer exist)."""
-    m = len(us) - 1
-    if m == 0:
-        return 0.0, 0.0
-    k = min(n, m)
-    d1 = (us[-1] - us[-1 - k]) / (vs[-1 - k] - vs[-1])
-    if m < 2 * k or k < 2:
-        return d1, 0.0
-    d2 = (us[-1 - k] - us[-1 - 2 * k]) / (vs[-1 - 2 * k] - vs[-1 - k])
-    acc = (d1 - d2) / ((vs[-1 - 2 * k] - vs[-1]) / 2.0)
-    return d1 + acc * (vs[-1 - k] - vs[-1]) / 2.0, acc
+def _fit(us: list[float], vs: list[int], n: int) -> tuple[float, float, int]:
+    """Least-squares line u = c0 + c1 t, t = v - v_last, through the last ``n`` seed points: the
+    direction of travel (a straight line in the image; a quadratic term extrapolated over a
+    junction was found to amplify pixel quantisation more than it helps on curves).
+    Returns (c0, c1, v_last)."""
+    m = min(n, len(us))
+    v_last = vs[-1]
+    if m == 1:
+        return us[-1], 0.0, v_last
+    s1 = s2 = t0 = t1 = 0.0
+    for i in range(len(us) - m, len(us)):
+        t = vs[i] - v_last
+        s1 += t
+        s2 += t * t
+        t0 += us[i]
+        t1 += us[i] * t
+    c1 = (m * t1 - s1 * t0) / (m * s2 - s1 * s1)
+    return (t0 - c1 * s1) / m, c1, v_last
 
 
 def _grow(
@@ -181,73 +187,99 @@ def _grow(
 ) -> tuple[list[float], list[int], list[tuple[int, int, int]]]:
     """Grow upward from the seed run; returns seed-point columns, rows and the grown runs.
 
-    Runs are handled with continuous edges: pixel columns a..b-1 cover [a - 0.5, b - 0.5]."""
-    us = [(s0 + e0 - 1) / 2.0]
-    vs = [seed_row]
+    Runs are handled with continuous edges: pixel columns a..b-1 cover [a - 0.5, b - 0.5].
+    Ordinary rows use a cheap slope (the last ``direction_rows // 2`` points) for the overlap
+    window and the expected width; the least-squares direction fit (``_fit``) is computed only
+    where a choice is made: several candidate runs, a gap, a junction. A run wider than expected
+    by more than ``edge_tol_px`` starts a junction: the fit and the line's edges are frozen at
+    the last point before the widening began (the reference), and while the junction lasts each
+    run is cut to the expected width from the edge nearer its extrapolated position (the
+    continuing branch's edge)."""
+    us, vs = [(s0 + e0 - 1) / 2.0], [seed_row]
+    lefts, rights = [s0 - 0.5], [e0 - 0.5]
+    excess = [0.0]  # raw run width minus expected width, per seed point
     region = [(seed_row, s0, e0)]
-    left, right = s0 - 0.5, e0 - 0.5
-    w_norm = float(e0 - s0)  # running line width measured perpendicular to the line
-    n_dir = max(2, cfg.direction_rows)
+    w_norm = float(e0 - s0)  # running line width measured across the line
+    n_fit = max(2, cfg.direction_rows)
+    n_slope = max(1, n_fit // 2)
+    tol = cfg.edge_tol_px
+    ref = None  # inside a junction: (reference index, fit, expected width)
     row = seed_row
     while row > 0:
-        slope, acc = _direction(us, vs, n_dir)
-        stretch = math.sqrt(1.0 + slope * slope)
-        w_exp = w_norm * stretch  # expected run width at this slope
-        best = None
-        # direct overlap (8-connected) in the next row up
-        r = row - 1
-        pred = us[-1] + slope + 0.5 * acc
-        for i in range(offsets[r], offsets[r + 1]):
-            a, b = starts[i] - 0.5, ends[i] - 0.5
-            if a <= right and b >= left:
-                key = max(a - pred, pred - b, 0.0)
-                if best is None or key < best[0]:
-                    best = (key, r, i)
-        # neighbourhood search, in this row and bridging up to max_gap_rows rows
-        if best is None:
-            for r in range(row - 1, max(row - 2 - cfg.max_gap_rows, -1), -1):
-                pred = us[-1] + (slope + 0.5 * acc * (row - r)) * (row - r)
-                lo = pred - w_exp / 2 - cfg.search_px
-                hi = pred + w_exp / 2 + cfg.search_px
-                for i in range(offsets[r], offsets[r + 1]):
-                    a, b = starts[i] - 0.5, ends[i] - 0.5
-                    if a <= hi and b >= lo:
-                        key = max(a - pred, pred - b, 0.0)
-                        if best is None or key < best[0]:
-                            best = (key, r, i)
-                if best is not None:
-                    break
-        if best is None:
-            break
-        _, r, i = best
-        a, b = starts[i] - 0.5, ends[i] - 0.5
-        # a junction (fork, T-spur, stain touching the line) widens the run beyond the predicted
-        # window on one side: keep the edge that continues the line, cut the other one
-        shift = pred - us[-1]
-        lo, hi = left + shift, right + shift
-        tol = cfg.edge_tol_px
-        cut = True
-        if lo - a > tol and b - hi <= tol and b - lo >= 0.5 * w_exp:
-            a = lo
-        elif b - hi > tol and lo - a <= tol and hi - a >= 0.5 * w_exp:
-            b = hi
-        elif b - a > w_exp + 2 * tol:
-            c = min(max(pred, a + w_exp / 2), b - w_exp / 2)
-            a, b = c - w_exp / 2, c + w_exp / 2
+        left, right = lefts[-1], rights[-1]
+        if ref is None:
+            j = len(us) - 1
+            k = min(n_slope, j)
+            slope = (us[-1] - us[-1 - k]) / (vs[-1 - k] - vs[-1]) if k else 0.0  # du per row up
+            w_exp = w_norm * math.sqrt(1.0 + slope * slope)
+            fit = None
+            lo, hi = left, right
         else:
-            cut = False
-        if cfg.stop_at_border:
-            at_left, at_right = a <= -0.5, b >= width - 0.5
-            if (at_left and left > -0.5) or (at_right and right < width - 0.5):
-                break
-        left, right = a, b
+            j, fit, w_exp = ref
+            shift = _at(fit, row - 1) - us[j]
+            lo, hi = min(left, lefts[j] + shift), max(right, rights[j] + shift)
+        # direct overlap (8-connected) with the current run (or its prediction), next row up
+        r = row - 1
+        cands = [i for i in range(offsets[r], offsets[r + 1])
+                 if starts[i] - 0.5 <= hi and ends[i] - 0.5 >= lo]
+        if len(cands) > 1 and fit is None:
+            fit = _fit(us, vs, n_fit)
+        # neighbourhood search, in this row and bridging up to max_gap_rows rows
+        if not cands:
+            fit = fit or _fit(us, vs, n_fit)
+            for r in range(row - 1, max(row - 2 - cfg.max_gap_rows, -1), -1):
+                pred = _at(fit, r)
+                lo, hi = pred - w_exp / 2 - cfg.search_px, pred + w_exp / 2 + cfg.search_px
+                cands = [i for i in range(offsets[r], offsets[r + 1])
+                         if starts[i] - 0.5 <= hi and ends[i] - 0.5 >= lo]
+                if cands:
+                    break
+        if not cands:
+            break
+        pred = _at(fit, r) if fit is not None else us[-1] + slope * (row - r)
+        i = min(cands, key=lambda c: max(starts[c] - 0.5 - pred, pred - ends[c] + 0.5, 0.0))
+        a, b = starts[i] - 0.5, ends[i] - 0.5
+        over = (b - a) - w_exp
+        if over <= tol:
+            ref = None  # an ordinary row (again)
+        else:
+            if ref is None:
+                # a junction starts: reference = last point before the widening began
+                k = len(us) - 1
+                while k > 0 and excess[k] > 0.0 and len(us) - k < n_fit:
+                    k -= 1
+                fit = _fit(us[:k + 1], vs[:k + 1], n_fit)
+                ref = (k, fit, w_norm * math.sqrt(1.0 + fit[1] * fit[1]))
+                j, fit, w_exp = ref
+            elif vs[ref[0]] - r > cfg.max_junction_rows:
+                ref = None  # too long for a junction: accept the cut below as the line
+            pred = _at(fit, r)
+            shift = pred - us[j]
+            dl, dr = abs(a - lefts[j] - shift), abs(b - rights[j] - shift)
+            if min(dl, dr) > max(2.0 * tol, 0.5 * w_exp):  # both edges off (a crossing)
+                c = min(max(pred, a + w_exp / 2), b - w_exp / 2)
+                a, b = c - w_exp / 2, c + w_exp / 2
+            elif dl <= dr:
+                b = a + w_exp
+            else:
+                a = b - w_exp
+        if cfg.stop_at_border and ((a <= -0.5 < left) or (b >= width - 0.5 > right)):
+            break  # the line leaves through the image side
         us.append((a + b) / 2.0)
         vs.append(r)
+        lefts.append(a)
+        rights.append(b)
+        excess.append(over)
         region.append((r, math.floor(a + 0.5), math.ceil(b + 0.5)))
-        if not cut:
-            w_norm += 0.1 * ((b - a) / stretch - w_norm)
+        if ref is None and over <= tol:
+            w_norm += 0.1 * ((b - a) * w_norm / w_exp - w_norm)
         row = r
     return us, vs, region
+
+
+def _at(fit: tuple[float, float, int], r: int) -> float:
+    """Column of the fitted centre-line at row r."""
+    return fit[0] + fit[1] * (r - fit[2])
 
 
 def five_points(us: list[float], vs: list[int]) -> np.ndarray:
