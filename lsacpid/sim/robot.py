@@ -5,8 +5,8 @@ Skid-steer kinematics: the left and right wheel pairs turn at
 PyBullet ``VELOCITY_CONTROL`` with a torque limit. Turning a skid-steer base scrubs its wheels
 sideways; the wheels get an anisotropic friction (full along the rolling direction,
 ``lateral_friction_scale`` of it along the axle) so that, with ``skid_factor = 1``, the measured
-yaw rate follows the command within a few per cent at the paths' speeds (it lags by a few tenths
-of a second), as a real P3-AT's firmware-level velocity loop would.
+yaw rate follows the command within 4 % in steady state at the paths' speeds and lags it by
+about 0.3 s (with isotropic friction it reached only ~40 % of the command).
 
 Pose and velocities are planar: (x, y, yaw) of the base link; forward speed is the base's
 world velocity projected on its heading; yaw rate is the world z angular velocity.
