@@ -5,7 +5,7 @@ Skid-steer kinematics: the left and right wheel pairs turn at
 PyBullet ``VELOCITY_CONTROL`` with a torque limit. Turning a skid-steer base scrubs its wheels
 sideways; the wheels get an anisotropic friction (full along the rolling direction,
 ``lateral_friction_scale`` of it along the axle) so that, with ``skid_factor = 1``, the measured
-yaw rate follows the command within 4 % in steady state at the paths' speeds; it reaches 63 % of
+yaw rate follows the command within 2 % in steady state at the paths' speeds; it reaches 63 % of
 a step in 0.2-0.3 s for 0.7-1 rad/s, in ~0.9 s for 0.3 rad/s at 0.35 m/s (with isotropic
 friction it reached only ~40 % of the command).
 
