@@ -58,7 +58,9 @@ def test_render_modes(mode):
 
 def test_same_seed_same_trajectory_other_seed_differs(env):
     a, _, _, _ = run(env, SENSIBLE, seed=7, max_steps=60)
+    path_a = list(env.trajectory)
     b, _, _, _ = run(env, SENSIBLE, seed=7, max_steps=60)
+    assert env.trajectory == path_a  # ground-truth positions, bit for bit
     c, _, _, _ = run(env, SENSIBLE, seed=8, max_steps=60)
     oa, ob, oc = (np.array([o for o, _, _ in x]) for x in (a, b, c))
     np.testing.assert_array_equal(oa, ob)
@@ -83,6 +85,14 @@ def test_absurd_gains_fail_with_a_reason(env, gains):
     assert term and not trunc and not info["success"]
     assert info["fail_reason"] in ("line_lost", "off_track")
     assert info["progress"] < 0.5
+
+
+def test_off_track_is_recorded():
+    e = LineFollowEnv(path="path1", episode={"max_lateral": 0.01, "start_lateral": 0.05})
+    _, info, term, trunc = run(e, SENSIBLE, seed=0)
+    e.close()
+    assert term and not trunc and info["fail_reason"] == "off_track"
+    assert abs(info["lateral_deviation"]) > 0.01
 
 
 def test_stored_rewards_and_episode_terms(env):
