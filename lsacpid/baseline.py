@@ -210,7 +210,7 @@ def load_gains(file: str | Path, path: str, cfg: ControlConfig) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- report
-def report_markdown(results: list[BaselineResult], command: str, notes: str = "") -> str:
+def report_markdown(results: list[BaselineResult], command: str) -> str:
     """A results page: one row per path (gains, successes, mean |e_m|, steps per lap)."""
     lines = [
         "# Fixed-gain baseline results",
@@ -235,6 +235,4 @@ def report_markdown(results: list[BaselineResult], command: str, notes: str = ""
         steps = "-" if s["mean_steps"] != s["mean_steps"] else f"{s['mean_steps']:.0f}"
         gains = " | ".join(f"{g:.3f}" for g in r.gains)
         lines.append(f"| {r.path} | {gains} | {s['successes']}/{s['trials']} | {s['mean_abs_em']:.3f} | {steps} | {fails} |")
-    if notes:
-        lines += ["", notes]
     return "\n".join(lines) + "\n"
