@@ -155,7 +155,7 @@ def projection_matrix(cam: CameraConfig) -> np.ndarray:
     )
 
 
-TILE_M = 0.15  # ground tile edge, m: small enough that no tile in view reaches behind the camera
+TILE_M = 0.1  # ground tile edge, m: small enough that no tile in view reaches behind the camera
 
 
 def ink_tiles(texture, tile_m: float = TILE_M) -> tuple[np.ndarray, np.ndarray]:
