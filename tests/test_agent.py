@@ -304,3 +304,44 @@ def test_config_rejects_out_of_range_values():
                 dict(device="tpu"), dict(alpha=-1.0), dict(warmup_steps=-1)]:
         with pytest.raises(ConfigError):
             LSACConfig(**bad)
+
+
+# ---------------------------------------------------------------- learning
+def pendulum_return(policy, episodes: int = 3) -> float:
+    import gymnasium as gym
+
+    env = gym.make("Pendulum-v1")
+    total = 0.0
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=500 + ep)
+        done = False
+        while not done:
+            obs, r, term, trunc, _ = env.step(2.0 * policy(obs))
+            total += float(r)
+            done = term or trunc
+    return total / episodes
+
+
+def test_learns_pendulum_across_seeds():
+    """3000 steps of Pendulum-v1 (small net, lr 3e-3, automatic alpha), three seeds: every
+    seed clearly beats the random policy (about -1200) and most swing up and balance."""
+    import gymnasium as gym
+
+    rng = np.random.default_rng(0)
+    random_return = pendulum_return(lambda o: rng.uniform(-1, 1, 1))
+    finals = []
+    for seed in range(3):
+        env = gym.make("Pendulum-v1")
+        cfg = LSACConfig(hidden=64, batch_size=128, buffer_size=3000, warmup_steps=500, lr=3e-3,
+                         auto_alpha=True, device="cpu")
+        agent = LSAC(3, 1, cfg, seed)
+        obs, _ = env.reset(seed=seed)
+        for _ in range(3000):
+            k = agent.act(obs)
+            nxt, r, term, trunc, _ = env.step(2.0 * k)
+            agent.observe(obs, k, float(r), nxt, term)
+            obs = nxt if not (term or trunc) else env.reset()[0]
+        finals.append(pendulum_return(lambda o: agent.act(o, deterministic=True)))
+    assert random_return < -900, random_return
+    assert all(f > random_return + 400 for f in finals), (random_return, finals)
+    assert sorted(finals)[1] > -400, finals

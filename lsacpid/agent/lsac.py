@@ -55,7 +55,7 @@ from lsacpid.agent.networks import (LOG_STD_MAX, LOG_STD_MIN, Actor, QEnsemble, 
                                     squashed_gaussian_log_prob)
 from lsacpid.errors import CheckpointError, ConfigError, LsacpidError
 
-CHECKPOINT_FORMAT = "lsacpid-agent-1"
+CHECKPOINT_FORMAT = "lsacpid-agent-2"
 # config fields that fix tensor shapes: a checkpoint must agree with the agent on these
 _ARCH_FIELDS = ("hidden", "n_hidden_layers", "auto_alpha")
 
@@ -140,12 +140,16 @@ class LSAC:
         self.log_alpha = torch.tensor(float(np.log(cfg.alpha)), device=dev, requires_grad=cfg.auto_alpha)
         self.target_entropy = float(-act_dim if cfg.target_entropy is None else cfg.target_entropy)
 
+        # Every trained parameter (and its gradient) is a view into one flat tensor, V's last
+        # but alpha's: Adam is one fused kernel, the NaN check and Polyak one op each.
         self.params = [*self.actor.parameters(), *self.q.parameters(), *self.v.parameters()]
         if cfg.auto_alpha:
             self.params.append(self.log_alpha)
-        self.optimizer = torch.optim.Adam(self.params, lr=cfg.lr, **_fast_adam_flags(dev))
-        self._v_params = list(self.v.parameters())
-        self._v_target_params = list(self.v_target.parameters())
+        flat, self._flat_grad = _flatten(self.params, dev)
+        v_start = _numel(self.actor) + _numel(self.q)
+        self._v_flat = flat.data[v_start:v_start + _numel(self.v)]
+        self._v_target_flat = _flatten(list(self.v_target.parameters()), dev)[0].data
+        self.optimizer = torch.optim.Adam([flat], lr=cfg.lr, **_fast_adam_flags(dev))
 
         self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.buffer_size, cfg.batch_size, dev)
         self._eps = torch.empty(cfg.batch_size, act_dim, device=dev)
@@ -155,8 +159,6 @@ class LSAC:
                     "q_pi": self.q.workspace(B), "v": self.v.workspace(B),
                     "v_target": self.v_target.workspace(B)}
         self._obs_k_pi = torch.empty(B, obs_dim + act_dim, device=dev)
-        for p in self.params:
-            p.grad = torch.zeros_like(p)
         self.total_steps = 0  # environment steps observed
         self.updates = 0  # gradient steps taken
 
@@ -250,14 +252,13 @@ class LSAC:
         torch.randn(self._eps.shape, generator=self.gen, out=self._eps)
         with torch.no_grad(), _cpu_matmul(self.cfg.cpu_matmul):
             values = self._compute_gradients(batch, self._eps)
-            grad_norms = torch.stack(torch._foreach_norm([p.grad for p in self.params]))
         q, v, pi, entropy, alpha = values.tolist()
-        if not bool(torch.isfinite(values).all() & torch.isfinite(grad_norms).all()):
+        if not bool(torch.isfinite(values).all() & torch.isfinite(self._flat_grad).all()):
             raise TrainingDiverged(f"non-finite loss or gradient at update {self.updates + 1} "
                                    f"(q={q}, v={v}, pi={pi}); parameters left unchanged")
         self.optimizer.step()
         with torch.no_grad():  # psibar <- chi psi + (1 - chi) psibar
-            torch._foreach_lerp_(self._v_target_params, self._v_params, self.cfg.tau)
+            self._v_target_flat.lerp_(self._v_flat, self.cfg.tau)
         self.updates += 1
         return {"q": q, "v": v, "pi": pi, "entropy": entropy, "alpha": alpha}
 
@@ -280,10 +281,8 @@ class LSAC:
             "act_dim": self.act_dim,
             "seed": self.seed,
             "config": dataclasses.asdict(self.cfg),
-            "actor": self.actor.state_dict(),
-            "q": self.q.state_dict(),
-            "v": self.v.state_dict(),
-            "v_target": self.v_target.state_dict(),
+            **{name: {k: t.clone() for k, t in getattr(self, name).state_dict().items()}
+               for name in ("actor", "q", "v", "v_target")},  # copies, not views of the flat tensor
             "log_alpha": self.log_alpha.detach().clone(),
             "optimizer": self.optimizer.state_dict(),
             "total_steps": self.total_steps,
@@ -402,6 +401,24 @@ def _cpu_matmul(precision: str):
         yield
     finally:
         flags.fp32_precision = old
+
+
+def _flatten(params: list[torch.Tensor], device: torch.device) -> tuple[torch.nn.Parameter, torch.Tensor]:
+    """Move ``params`` into one flat parameter (each becomes a view of it, values kept) and give
+    each a gradient that is a view of one flat zero tensor; returns both flat tensors."""
+    flat = torch.nn.Parameter(torch.cat([p.detach().reshape(-1) for p in params]).to(device))
+    flat.grad = torch.zeros_like(flat)
+    offset = 0
+    for p in params:
+        n = p.numel()
+        p.data = flat.data[offset:offset + n].view_as(p)
+        p.grad = flat.grad[offset:offset + n].view_as(p)
+        offset += n
+    return flat, flat.grad
+
+
+def _numel(module: torch.nn.Module) -> int:
+    return sum(p.numel() for p in module.parameters())
 
 
 def _fast_adam_flags(device: torch.device) -> dict:
