@@ -342,3 +342,98 @@ def show_path(
     fig.savefig(out, dpi=110)
     typer.echo(f"{track.name}: {track.length:.2f} m, {len(track.forks)} forks, "
                f"{len(track.interference)} interference items; wrote {out}")
+
+
+# ---- perceive (lsacpid.perception)
+
+
+def _camera_from_yaml(path: Path):
+    """A ``CameraConfig`` from a YAML file of its fields, flat or under a ``camera:`` key (so a
+    robot config such as configs/robot/p3at.yaml works too)."""
+    import dataclasses
+
+    import yaml
+
+    from lsacpid.errors import ConfigError
+    from lsacpid.sim.camera import CameraConfig
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise LsacpidError(f"--camera: cannot read {path}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"--camera: {path}: malformed YAML ({str(exc).splitlines()[0]})") from None
+    data = {} if data is None else data
+    if isinstance(data, dict) and "camera" in data:
+        data = data["camera"]
+    if not isinstance(data, dict):
+        raise ConfigError(f"--camera: {path}: expected a mapping of camera fields")
+    types = {f.name: f.type for f in dataclasses.fields(CameraConfig)}
+    values = {}
+    for key, value in data.items():
+        if key not in types:
+            raise ConfigError(f"--camera: {path}: unknown key '{key}' (expected: {', '.join(types)})")
+        cast = int if types[key] in (int, "int") else float
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or (cast is int and value != int(value)):
+            raise ConfigError(f"--camera: {path}: {key} must be a number ({cast.__name__}), got {value!r}")
+        values[key] = cast(value)
+    cam = CameraConfig(**values)
+    cam.validate()
+    return cam
+
+
+@app.command()
+@user_errors
+def perceive(
+    image: Annotated[Path, typer.Argument(help="A camera frame (PNG or any image OpenCV reads; read as grayscale).")],
+    camera: Annotated[
+        Optional[Path],
+        typer.Option(help="YAML of CameraConfig fields (flat or under 'camera:'); default: the default camera."),
+    ] = None,
+    out: Annotated[
+        Optional[Path], typer.Option(help="PNG to write: the frame upscaled, grown region, seed and five points drawn.")
+    ] = None,
+) -> None:
+    """Find the line in one camera frame; print the five points, e_m and c_path as JSON."""
+    import dataclasses
+    import json
+
+    import cv2
+
+    from lsacpid.perception import PerceptionConfig, draw_perception
+    from lsacpid.perception import perceive as run_perception
+    from lsacpid.sim.camera import CameraConfig, ground_from_pixel
+
+    if not image.is_file():
+        raise LsacpidError(f"image not found: {image}")
+    gray = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
+    if gray is None:
+        raise LsacpidError(f"cannot read image: {image}")
+    if out is not None:
+        if not out.parent.is_dir():
+            raise LsacpidError(f"--out: folder does not exist: {out.parent}")
+        if out.suffix.lower() != ".png":
+            raise LsacpidError(f"--out: expected a .png file name, got {out.name}")
+    cam = _camera_from_yaml(camera) if camera is not None else CameraConfig()
+    h, w = gray.shape
+    if (cam.width, cam.height) != (w, h):
+        cam = dataclasses.replace(cam, width=w, height=h)  # same lens and mount, this image's size
+        cam.validate()
+    p = run_perception(gray, PerceptionConfig(), ground_from_pixel(cam))
+    result = {
+        "image": str(image),
+        "size": [w, h],
+        "found": p.found,
+        "reason": p.reason,
+        "e_m": round(p.e_m, 6),
+        "c_path": round(p.c_path, 6),
+        "points": [[round(float(x), 6), round(float(y), 6)] for x, y in p.points],
+        "points_px": [[round(float(u), 3), round(float(v), 3)] for u, v in p.points_px],
+        "seed_px": [round(float(c), 3) for c in p.seed],
+        "grown_rows": len(p.seed_points),
+        "threshold": p.threshold,
+    }
+    typer.echo(json.dumps(result))
+    if out is not None:
+        if not cv2.imwrite(str(out), draw_perception(gray, p, max(1, 640 // w))):
+            raise LsacpidError(f"--out: could not write {out}")

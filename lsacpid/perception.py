@@ -67,7 +67,7 @@ class PerceptionConfig:
     min_seed_px: int = 2  # a "single path" seed row: exactly one run of min..max pixels
     max_seed_px: int = 24
     search_px: int = 6  # left/right neighbourhood beyond the expected line edges
-    max_gap_rows: int = 6  # bridge gaps of up to this many rows
+    max_gap_rows: int = 16  # bridge gaps of up to this many rows (3-4 cm of ground at 160x120)
     direction_rows: int = 12  # seed points fitted to extrapolate the direction of travel
     edge_tol_px: float = 1.0  # a run wider than expected by more starts a junction (fork, spur)
     max_junction_rows: int = 30  # a junction lasting longer is taken as the line itself
