@@ -406,7 +406,7 @@ def draw_texture(
     line_gray: int = 0,
     background_gray: int = 255,
     m_per_px: float = 0.0025,
-    margin: float = 1.0,
+    margin: float = 0.2,
 ) -> Texture:
     """Rasterise the path (centre-line, forks, interference) with OpenCV onto a background
     covering the path's bounding box plus ``margin`` metres. Edges are hard (no anti-aliasing:

@@ -7,4 +7,4 @@ line_width: 0.025         # m
 line_gray: 0              # 0..255, line colour
 background_gray: 255      # 0..255, ground colour (white for the simulated paths)
 texture_m_per_px: 0.0025  # texture resolution, m per texture pixel
-texture_margin: 1.0       # m of background drawn around the path's bounding box
+texture_margin: 0.2       # m of background drawn around the ink (the renderer extends it)

@@ -32,7 +32,7 @@ class SimConfig:
     line_gray: int = 0  # 0..255
     background_gray: int = 255  # 0..255 (white for the simulated paths; grey for "real" ones)
     texture_m_per_px: float = 0.0025  # texture resolution; the line is 10 px wide by default
-    texture_margin: float = 1.0  # m of background around the path's bounding box
+    texture_margin: float = 0.2  # m of background drawn around the ink (the renderer extends it)
 
     def validate(self) -> None:
         """Raise ``ConfigError`` naming the first out-of-range field."""
