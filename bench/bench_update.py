@@ -5,8 +5,11 @@ fixed temperature 1.0 for both (so SB3 runs no temperature optimiser), one torch
 Ours also trains the state-value net V and its target (the paper's SAC); SB3's SAC has none but
 evaluates its actor and twin target critics on s'. Rounds alternate between the two in one
 process (SB3 called as in training: ``train(gradient_steps=1)``, once per step) and the medians
-over rounds are compared, so machine load hits both alike. Widths 64 and 128 are measured the
-same way with fewer rounds. The last line is the ratio ours/SB3 at width 256.
+over rounds are compared, so machine load hits both alike; time is this process's CPU time
+(one thread), so other processes on a shared machine slow neither. Widths 64 and 128 are measured the
+same way with fewer rounds. At width 256 our agent is also timed with the optional
+``cpu_matmul=bf16`` (bfloat16 matrix products; not the default). The last line is the ratio
+ours/SB3 at width 256 with the default float32 numerics.
 
     .venv/bin/python bench/bench_update.py [--rounds 9] [--per-round 25]
 """
@@ -69,10 +72,12 @@ def make_sb3(hidden: int, data):
 
 
 def rate(step, n: int) -> float:
-    t0 = time.perf_counter()
+    """Updates per second of this process's CPU time (one thread: robust to other processes'
+    load on a shared machine, unlike wall time)."""
+    t0 = time.process_time()
     for _ in range(n):
         step()
-    return n / (time.perf_counter() - t0)
+    return n / (time.process_time() - t0)
 
 
 def compare(hidden: int, rounds: int, per_round: int, extra: dict | None = None) -> dict[str, float]:
@@ -102,8 +107,9 @@ def main() -> None:
         r = compare(hidden, max(3, a.rounds // 2), a.per_round)
         print(f"width {hidden:3d}: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
               f"ratio {r['ours'] / r['sb3']:.2f}")
-    r = compare(256, a.rounds, a.per_round)
-    print(f"width 256: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s")
+    r = compare(256, a.rounds, a.per_round, extra={"ours_bf16": {"cpu_matmul": "bf16"}})
+    print(f"width 256: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
+          f"ours with cpu_matmul=bf16 {r['ours_bf16']:7.1f} upd/s (ratio {r['ours_bf16'] / r['sb3']:.2f})")
     print(f"ratio ours/sb3 at 2 x 256, batch 512: {r['ours'] / r['sb3']:.2f}")
 
 

@@ -21,10 +21,16 @@ both Q_theta_i(s, k) on r + gamma (1 - done) V_psibar(s'); Jpi minimises
 alpha log pi(k|s) - min_i Q_theta_i(s, k~pi) through the reparameterised sample; then
 psibar <- chi psi + (1 - chi) psibar (Polyak, every step). The paper's Algorithm 1 lists the
 three updates in sequence; like the original SAC implementation we compute all three losses
-from the same parameters and take one step: the losses are summed, each network's parameters
-receive the gradient of its own loss only (targets are detached and the critics' parameters are
-detached inside Jpi), and because Adam is element-wise one Adam over all parameters is exactly
-three Adams with the paper's shared learning rate. This costs one backward pass instead of three.
+from the same parameters and take one step: each network receives the gradient of its own loss
+only (JQ -> theta, JV -> psi, Jpi -> phi; targets held fixed), and because Adam is element-wise,
+one Adam over all parameters is exactly three Adams with the paper's shared learning rate.
+
+Speed (``_compute_gradients``): the gradients are computed by hand, not by autograd. The
+networks are ReLU MLPs, so the backward pass is a short chain rule (``networks.py``) run on
+preallocated buffers; the only algorithm-specific parts are the output gradients, written next
+to each loss below. ``tests/test_agent.py`` checks every gradient against autograd of the
+paper's losses written plainly. All trained parameters live in one flat tensor, so Adam is one
+fused kernel and Polyak one ``lerp_``.
 
 Choices where the paper is silent: log std clamped to [-20, 2]; min of the twin critics in JV
 and Jpi (as in the original SAC); uniform random actions for ``warmup_steps`` steps and no
