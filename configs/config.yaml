@@ -15,9 +15,9 @@ seed: 0
 run:
   name: ""            # run folder name; "" -> <path>_<algo>_s<seed>
   out_dir: runs
-  episodes: 1500      # training budget in episodes (0: none, then run.env_steps)
+  episodes: 200       # training budget in episodes (0: none, then run.env_steps); see docs/BENCHMARKS.md
   env_steps: 0        # training budget in environment steps (0: none)
-  eval_every: 50      # deterministic evaluation every N episodes (0: never)
+  eval_every: 25      # deterministic evaluation every N episodes (0: never)
   eval_episodes: 5
   checkpoint_every: 10
   torch_threads: 1

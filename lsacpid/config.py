@@ -60,9 +60,9 @@ class RunConfig:
 
     name: str = ""  # run folder name under out_dir; "" -> "<path>_<algo>_s<seed>"
     out_dir: str = "runs"
-    episodes: int = 1500  # budget in episodes (0: no episode limit; then env_steps must be set)
+    episodes: int = 200  # budget in episodes (0: no episode limit; then env_steps must be set)
     env_steps: int = 0  # budget in environment steps (0: none); checked at episode ends
-    eval_every: int = 50  # episodes between deterministic evaluations (0: never)
+    eval_every: int = 25  # episodes between deterministic evaluations (0: never)
     eval_episodes: int = 5  # seeded trials per evaluation
     checkpoint_every: int = 10  # episodes between "latest" checkpoints (and at the end)
     torch_threads: int = 1

@@ -3,7 +3,7 @@
 # exact settings.
 name: lsac
 lam: 1.0
-hidden: 256
+hidden: 64            # 2 x 64 (paper: 256), so that a full training fits 30 min here: docs/BENCHMARKS.md
 n_hidden_layers: 2
 lr: 0.0003
 gamma: 0.99
