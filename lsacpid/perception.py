@@ -14,16 +14,22 @@ Pipeline
    of that run.
 4. Upward growing (paper steps 1-3): in the row above, take the run that overlaps (or touches
    diagonally) the current run. If none does, search runs within ``search_px`` of the predicted
-   position (the left/right neighbourhood), in that row and up to ``max_gap_rows`` rows further up
-   (bridging a gap). The predicted position extrapolates the direction of travel, a line through
-   the last ``direction_rows`` seed points. Among several candidates (a fork) the one nearest the
-   prediction wins, so growth keeps the branch that continues the current direction, not the spur.
-   A run wider than the expected line width by more than ``split_px`` (the junction of a fork, a
-   T-spur, a stain touching the line) is cut to the expected width, keeping the edge that agrees
-   with the prediction. (The expected width is a running average of the line's width across
-   its direction, stretched by the current slope.) Growth stops at the top row, when nothing is found, or (``stop_at_border``)
-   when the line leaves through the left or right image side (a cut-off run has a biased centre).
-   A grown region of fewer than ``min_rows`` rows is a stain, not the line: the seed scan resumes
+   position (the left/right neighbourhood), in that row and up to ``max_gap_rows`` rows further
+   up (bridging a gap). The prediction is the direction of travel: a least-squares line through
+   the last ``direction_rows`` seed points. Among several candidates the one nearest the
+   prediction wins, so growth keeps the branch that continues the current direction, not a spur.
+   Junctions: where a spur leaves the line (Y-fork, T-spur, a stain touching the line) the run
+   first widens and only later splits, and a run's middle would drift toward the spur. So a run
+   wider than the expected line width by more than ``edge_tol_px`` starts a junction: the
+   direction fit and the line's two edges are frozen at the last seed point before the widening
+   began, and each junction run is cut to the expected width from the edge nearer its
+   extrapolated position (the continuing branch's edge; if both edges are far off, a crossing,
+   the cut is centred on the prediction). The junction ends at the first run of ordinary width
+   (or after ``max_junction_rows``). The expected width is a running average of the line's width
+   measured across the line, stretched by the current slope.
+   Growth stops at the top row, when nothing is found, or (``stop_at_border``) when the line
+   leaves through the left or right image side (a cut-off run has a biased middle). A grown
+   region spanning fewer than ``min_rows`` rows is a speck, not the line: the seed scan resumes
    above it. Blobs not connected to the grown region are never looked at.
 5. Five points (paper step 5): the grown seed points span image rows ``v_bottom`` (the seed) to
    ``v_top`` (the last grown row). Point k (k = 1..5) lies at row
@@ -36,13 +42,15 @@ Pipeline
    top. ``e_m = x1``. The 13-dim state is ``[*p.points.ravel(), e_c, v, w]``:
    ``p.points.ravel()`` is ``[x1 y1 x2 y2 x3 y3 x4 y4 x5 y5]``.
 7. Curvature: the seed points are mapped to the ground (robot frame, x forward, y left) through
-   the inverse perspective homography; they are split into three consecutive thirds; c_path is
-   the signed Menger curvature of the three thirds' centroids, positive for a left (CCW) bend, in
-   1/m. Centroids rather than three single points because single pixel centres are quantised to
-   half a pixel, which swamps the sagitta of a wide bend; for arcs of a circle the centroids of
-   its thirds lie on a concentric circle, so the bias is a factor (a/sin a) ~ 1 + a^2/6 for thirds
-   subtending 2a (under 1 % for the arcs in view). c_path = 0 when undefined (fewer than three
-   seed points, or the centroids closer than ``min_span_m``).
+   the inverse perspective homography (pixels above the horizon are dropped); the three points
+   are the centroids of the first, middle and last ``curvature_group`` fraction (1/6) of them;
+   c_path is their signed Menger curvature, 2 cross(p2-p1, p3-p1) / (|p2-p1||p3-p2||p3-p1|),
+   positive for a left (CCW) bend, in 1/m. Centroids of a few points rather than three single
+   points because pixel centres are quantised to half a pixel, which swamps the sagitta of a
+   wide bend (for R = 3 m it is about one pixel); the centroid of an arc piece lies slightly
+   inside the arc, a curvature bias of a^2/6 for a piece subtending 2a (under 2 % here).
+   c_path = 0 when undefined (fewer than three seed points, or the first and last centroid
+   closer than ``min_span_m``).
 
 ``e_c = robot_curvature(v, w) - c_path`` is formed by the environment.
 """
@@ -54,6 +62,8 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+
+from lsacpid.errors import ConfigError
 
 
 @dataclass
@@ -75,6 +85,28 @@ class PerceptionConfig:
     min_rows: int = 3  # a grown region spanning fewer rows is a stain; seek a new seed above
     min_span_m: float = 0.05  # curvature undefined (0) below this ground span
     curvature_group: float = 1 / 6  # fraction of the seed points averaged into each of 3 points
+
+    def validate(self) -> None:
+        """Raise ``ConfigError`` naming the first out-of-range field."""
+        checks = {
+            "method": self.method in ("fixed", "otsu"),
+            "threshold": 0 <= self.threshold <= 256,
+            "min_contrast": self.min_contrast >= 0,
+            "min_run_px": self.min_run_px >= 1,
+            "min_seed_px": self.min_seed_px >= 1,
+            "max_seed_px": self.max_seed_px >= self.min_seed_px,
+            "search_px": self.search_px >= 0,
+            "max_gap_rows": self.max_gap_rows >= 0,
+            "direction_rows": self.direction_rows >= 2,
+            "edge_tol_px": self.edge_tol_px >= 0,
+            "max_junction_rows": self.max_junction_rows >= 1,
+            "min_rows": self.min_rows >= 1,
+            "min_span_m": self.min_span_m >= 0,
+            "curvature_group": 0 < self.curvature_group <= 1 / 3,
+        }
+        for key, ok in checks.items():
+            if not ok:
+                raise ConfigError(f"perception.{key}: out of range ({getattr(self, key)!r})")
 
 
 @dataclass(frozen=True, eq=False)
@@ -236,8 +268,11 @@ def _grow(
                     break
         if not cands:
             break
-        pred = _at(fit, r) if fit is not None else us[-1] + slope * (row - r)
-        i = min(cands, key=lambda c: max(starts[c] - 0.5 - pred, pred - ends[c] + 0.5, 0.0))
+        if len(cands) == 1:
+            i = cands[0]
+        else:
+            pred = _at(fit, r)
+            i = min(cands, key=lambda c: max(starts[c] - 0.5 - pred, pred - ends[c] + 0.5, 0.0))
         a, b = starts[i] - 0.5, ends[i] - 0.5
         over = (b - a) - w_exp
         if over <= tol:

@@ -332,3 +332,13 @@ def test_perceive_command(tmp_path):
     (tmp_path / "junk.png").write_text("not an image")
     res = runner.invoke(app, ["perceive", str(tmp_path / "junk.png")])
     assert res.exit_code == 2 and "cannot read image" in res.output
+
+
+def test_config_validation_names_the_field():
+    from lsacpid.errors import ConfigError
+
+    PerceptionConfig().validate()
+    with pytest.raises(ConfigError, match="perception.method"):
+        PerceptionConfig(method="adaptive").validate()
+    with pytest.raises(ConfigError, match="perception.max_seed_px"):
+        PerceptionConfig(min_seed_px=5, max_seed_px=4).validate()
