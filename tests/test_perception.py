@@ -246,6 +246,19 @@ def test_line_leaving_the_image_side(cam, heading):
     assert np.sign(p.points[4, 0]) == np.sign(heading)
 
 
+def test_low_contrast_grey_background_otsu():
+    # a "real" path: dark grey line on a mid-grey floor darker than the fixed threshold
+    tex = line(blank(), straight(0.04))
+    tex = np.where(tex > 127, 110, 50).astype(np.uint8)  # floor 110, line 50
+    img = render(SMALL, tex)
+    p = perceive(img, CFG, ground_from_pixel(SMALL))
+    assert p.found and 50 < p.threshold < 110
+    u_true = truth_u(SMALL, straight(0.04), p.points_px[:, 1])
+    assert np.abs(p.points_px[:, 0] - u_true).max() < 1.0
+    fixed = perceive(img, PerceptionConfig(method="fixed", threshold=128), ground_from_pixel(SMALL))
+    assert fixed.reason == "no single-run row"  # everything is darker than 128
+
+
 def test_empty_and_featureless_images_are_not_found():
     h = ground_from_pixel(SMALL)
     rng = np.random.default_rng(0)
