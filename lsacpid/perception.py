@@ -58,7 +58,7 @@ Pipeline
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -123,7 +123,7 @@ class Perception:
     seed: np.ndarray  # (2,) pixel (u, v) of the seed
     seed_points: np.ndarray  # (N, 2) pixel (u, v) of the grown seed points, bottom to top
     region: np.ndarray  # (N, 3) int rows [v, u_start, u_end) of the grown runs
-    threshold: int = field(default=0)  # the grey level used for binarisation
+    threshold: int = 0  # the grey level used for binarisation (dark = gray < threshold)
 
 
 def not_found(reason: str, threshold: int = 0) -> Perception:
@@ -346,7 +346,8 @@ def path_curvature(
     seed_points: np.ndarray, ground_from_pixel: np.ndarray, width: int, height: int,
     min_span_m: float, group: float,
 ) -> float:
-    """c_path from the seed points: ground-map, centroids of three thirds, Menger curvature."""
+    """c_path from the seed points: map them to the ground, take the centroids of the first,
+    middle and last ``group`` fraction of them, and their signed Menger curvature."""
     n = len(seed_points)
     if n < 3:
         return 0.0
@@ -383,7 +384,8 @@ def perceive(image: np.ndarray, cfg: PerceptionConfig, ground_from_pixel: np.nda
         # seed scan: the first row (bottom-up) holding exactly one run of plausible width
         while row >= 0:
             i = offsets[row]
-            if offsets[row + 1] - i == 1 and cfg.min_seed_px <= ends[i] - starts[i] <= cfg.max_seed_px:
+            single = offsets[row + 1] - i == 1
+            if single and cfg.min_seed_px <= ends[i] - starts[i] <= cfg.max_seed_px:
                 break
             row -= 1
         if row < 0:
@@ -400,7 +402,8 @@ def perceive(image: np.ndarray, cfg: PerceptionConfig, ground_from_pixel: np.nda
                 points_px=points_px,
                 points=points,
                 e_m=float(points[0, 0]),
-                c_path=path_curvature(seed_points, ground_from_pixel, width, height, cfg.min_span_m, cfg.curvature_group),
+                c_path=path_curvature(seed_points, ground_from_pixel, width, height,
+                                      cfg.min_span_m, cfg.curvature_group),
                 seed=seed_points[0].copy(),
                 seed_points=seed_points,
                 region=np.array(region, dtype=int),
