@@ -254,6 +254,8 @@ class LSAC:
 
     def update(self) -> dict[str, float]:
         """One gradient step of V, both Q and pi (and alpha) on a sampled minibatch, then Polyak."""
+        if not len(self.buffer):
+            raise RuntimeError("LSAC.update() needs at least one stored transition")
         batch = self.buffer.sample(self.gen)
         torch.randn(self._eps.shape, generator=self.gen, out=self._eps)
         with torch.no_grad(), _cpu_matmul(self.cfg.cpu_matmul):
