@@ -190,6 +190,22 @@ def test_forks_follow_the_continuing_branch_naive_does_not(cam):
     assert naive_pulled >= 10
 
 
+@pytest.mark.parametrize("radius,at,angle", [(0.6, 0.45, 0.6), (0.6, 0.6, -0.4), (-0.6, 0.45, 0.6),
+                                             (-0.6, 0.42, 0.4), (1.5, 0.45, -0.6), (1.5, 0.55, 1.57)])
+def test_forks_on_a_curved_line(radius, at, angle):
+    # the spur leaves the bending main line at ``at`` (m ahead), ``angle`` off its tangent
+    main = arc(radius, x0=0.3, y0=0.02)
+    i = int(np.argmin(np.abs(main[:, 0] - at) + 10 * (main[:, 0] < 0.2)))
+    tangent = np.arctan2(*(main[i + 1] - main[i - 1])[::-1])
+    tex = line(line(blank(), main), ray(main[i], tangent + angle, 0.5 if abs(angle) < 1.5 else 0.15))
+    img, p = run(SMALL, tex)
+    assert p.found
+    assert distance_px(SMALL, main, p.points_px).max() < 1.5
+    # the direction is extrapolated straight, so in the junction rows of a bending line the cut
+    # may follow the wrong edge for a few rows before the split (measured up to 2.7 px)
+    assert distance_px(SMALL, main, p.seed_points).max() < 3.0
+
+
 @pytest.mark.parametrize("cam", [SMALL, LARGE], ids=["80x60", "160x120"])
 def test_stains_near_the_line_are_ignored(cam):
     main = straight(0.02)
