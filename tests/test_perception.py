@@ -350,7 +350,14 @@ def test_perceive_command(tmp_path):
     cam_yaml.write_text("camera:\n  pitch_deg: 60.0\n")
     res = runner.invoke(app, ["perceive", str(frame), "--camera", str(cam_yaml)])
     assert res.exit_code == 0, res.output
-    assert json.loads(res.stdout)["c_path"] != data["c_path"]  # another homography
+    tilted = json.loads(res.stdout)["c_path"]
+    assert tilted != data["c_path"]  # another homography
+    cam_yaml.write_text("pitch_deg: 60.0\nwidth: 80\n")  # the flat form
+    res = runner.invoke(app, ["perceive", str(frame), "--camera", str(cam_yaml)])
+    assert res.exit_code == 0 and json.loads(res.stdout)["c_path"] == tilted
+    cam_yaml.write_text("pitch_deg: steep\n")
+    res = runner.invoke(app, ["perceive", str(frame), "--camera", str(cam_yaml)])
+    assert res.exit_code == 2 and "pitch_deg" in res.output
 
     cam_yaml.write_text("pitch_dg: 60\n")
     res = runner.invoke(app, ["perceive", str(frame), "--camera", str(cam_yaml)])
