@@ -261,7 +261,8 @@ class LSAC:
         with torch.no_grad(), _cpu_matmul(self.cfg.cpu_matmul):
             values = self._compute_gradients(batch, self._eps)
         q, v, pi, entropy, alpha = values.tolist()
-        if not bool(torch.isfinite(values).all() & torch.isfinite(self._flat_grad).all()):
+        # one reduction: a sum is finite only if every term is (an overflow counts as divergence)
+        if not bool(torch.isfinite(values.sum() + self._flat_grad.sum())):
             raise TrainingDiverged(f"non-finite loss or gradient at update {self.updates + 1} "
                                    f"(q={q}, v={v}, pi={pi}); parameters left unchanged")
         self.optimizer.step()

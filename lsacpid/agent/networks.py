@@ -56,6 +56,10 @@ class Workspace:
         # delta[l]: gradient w.r.t. the input of hidden-fed layer l >= 1 (none for the net input)
         self.delta = [None] + [torch.empty(n, batch, d, device=dev) for d in dims[1:-1]]
         self.inputs: list[torch.Tensor] = []
+        # row buffers of QEnsemble.min_input_grad: gathered activations and per-layer deltas
+        self.rows_h = torch.empty(batch, max(dims[1:-1]), device=dev)
+        self.rows_delta = [torch.empty(batch, d, device=dev) for d in dims[:-1]]
+        self.in_grad = torch.empty(batch, dims[0], device=dev)
 
 
 class DenseEnsemble(nn.Module):
@@ -151,17 +155,18 @@ class QEnsemble(DenseEnsemble):
 
         The minimum's gradient flows through one critic per row (``argmin``, shape (batch,)),
         so each member back-propagates only its own rows: half the work of a full backward.
-        Parameters get no gradient.
+        Parameters get no gradient. Works in ``ws``'s row buffers (no allocation but the index).
         """
-        grad = torch.empty(argmin.shape[0], self.dims[0], device=argmin.device)
         for i in range(self.n):
             rows = torch.nonzero(argmin == i).squeeze(1)
-            delta = self.weights[-1][i].t().expand(rows.shape[0], -1)  # d Q_i / d h_last
+            b = rows.shape[0]
+            delta = self.weights[-1][i].t().expand(b, -1)  # d Q_i / d(input of the output layer)
             for layer in reversed(range(len(self.weights) - 1)):
-                delta = delta * (ws.inputs[layer + 1][i].index_select(0, rows) > 0)  # ReLU'
-                delta = delta @ self.weights[layer][i].t()
-            grad.index_copy_(0, rows, delta)
-        return grad
+                h = torch.index_select(ws.inputs[layer + 1][i], 0, rows, out=ws.rows_h[:b])
+                relu_grad = _relu_backward_(delta, h, 0.0, grad_input=ws.rows_delta[layer + 1][:b])
+                delta = torch.mm(relu_grad, self.weights[layer][i].t(), out=ws.rows_delta[layer][:b])
+            ws.in_grad.index_copy_(0, rows, delta)
+        return ws.in_grad
 
 
 class ValueNet(DenseEnsemble):
