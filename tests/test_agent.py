@@ -301,7 +301,7 @@ def test_save_is_atomic(tmp_path, monkeypatch):
 
 def test_config_rejects_out_of_range_values():
     for bad in [dict(gamma=1.5), dict(tau=0.0), dict(batch_size=0), dict(buffer_size=10),
-                dict(device="tpu"), dict(alpha=-1.0), dict(warmup_steps=-1)]:
+                dict(device="tpu"), dict(alpha=-1.0), dict(warmup_steps=-1), dict(cpu_matmul="fp16")]:
         with pytest.raises(ConfigError):
             LSACConfig(**bad)
 
