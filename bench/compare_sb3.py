@@ -46,7 +46,8 @@ def run_ours(seed: int, a: argparse.Namespace) -> float:
     high = env.action_space.high
     cfg = LSACConfig(hidden=a.hidden, batch_size=a.batch, buffer_size=a.steps, lr=a.lr,
                      warmup_steps=a.warmup, auto_alpha=a.alpha == "auto",
-                     alpha=1.0 if a.alpha == "auto" else float(a.alpha), device="cpu")
+                     alpha=1.0 if a.alpha == "auto" else float(a.alpha), device="cpu",
+                     cpu_matmul=a.cpu_matmul)
     agent = LSAC(env.observation_space.shape[0], env.action_space.shape[0], cfg, seed)
     obs, _ = env.reset(seed=seed)
     for _ in range(a.steps):
@@ -90,22 +91,28 @@ def main() -> None:
     p.add_argument("--alpha", default="auto", help="'auto' (both tune alpha) or a fixed value for both")
     p.add_argument("--eval-episodes", type=int, default=10)
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--cpu-matmul", default="fp32", choices=["fp32", "bf16"], help="our agent's cpu_matmul")
+    p.add_argument("--agents", default="ours,sb3", help="comma-separated subset of ours,sb3")
     a = p.parse_args()
     print(f"Pendulum-v1: {a.steps} steps, 2 x {a.hidden} hidden, batch {a.batch}, lr {a.lr}, "
-          f"warm-up {a.warmup}, alpha {a.alpha}, {a.seeds} seeds, {a.workers} workers", flush=True)
-    jobs = [(name, s, a) for s in range(a.seeds) for name in ("ours", "sb3")]
+          f"warm-up {a.warmup}, alpha {a.alpha}, ours' cpu_matmul {a.cpu_matmul}, {a.seeds} seeds, "
+          f"{a.workers} workers", flush=True)
+    agents = a.agents.split(",")
+    jobs = [(name, s, a) for s in range(a.seeds) for name in agents]
     with ProcessPoolExecutor(a.workers) as pool:
         results = list(pool.map(job, jobs))
-    scores = {name: [r[2] for r in results if r[0] == name] for name in ("ours", "sb3")}
-    walls = {name: [r[3] for r in results if r[0] == name] for name in ("ours", "sb3")}
-    print(f"{'seed':>4} {'ours':>9} {'sb3':>9}")
+    scores = {name: [r[2] for r in results if r[0] == name] for name in agents}
+    walls = {name: [r[3] for r in results if r[0] == name] for name in agents}
+    print(f"{'seed':>4}" + "".join(f" {name:>9}" for name in agents))
     for s in range(a.seeds):
-        print(f"{s:>4} {scores['ours'][s]:9.1f} {scores['sb3'][s]:9.1f}")
-    for name in ("ours", "sb3"):
+        print(f"{s:>4}" + "".join(f" {scores[name][s]:9.1f}" for name in agents))
+    for name in agents:
         xs = scores[name]
         sd = statistics.stdev(xs) if len(xs) > 1 else 0.0
         print(f"{name}: mean {np.mean(xs):8.1f}  std {sd:6.1f}  range [{min(xs):.1f}, {max(xs):.1f}]  "
               f"wall {np.mean(walls[name]):.0f} s/run")
+    if agents != ["ours", "sb3"]:
+        return
     lo, hi = min(scores["sb3"]), max(scores["sb3"])
     inside = lo <= np.mean(scores["ours"]) <= hi or np.mean(scores["ours"]) >= np.mean(scores["sb3"])
     print(f"final mean return ours {np.mean(scores['ours']):.1f} vs sb3 {np.mean(scores['sb3']):.1f}: "
