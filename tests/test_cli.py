@@ -99,3 +99,14 @@ def test_bad_input_exits_2_with_one_line_and_leaves_runs_untouched(run_dir, tmp_
         assert result.exit_code == 2, (name, result.output)
         assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
     assert snapshot(run_dir) == before
+
+
+def test_resume_through_the_cli_raises_the_budget(run_dir, tmp_path):
+    copy = tmp_path / "resumed"
+    shutil.copytree(run_dir, copy)
+    result = invoke("train", "--resume", copy, "run.episodes=3", "--no-progress")
+    assert result.exit_code == 0, result.output
+    with open(copy / "metrics.csv", newline="") as f:
+        assert [r["episode"] for r in csv.DictReader(f)] == ["1", "2", "3"]
+    with open(run_dir / "metrics.csv", newline="") as f, open(copy / "metrics.csv", newline="") as g:
+        assert list(csv.DictReader(f)) == list(csv.DictReader(g))[:2]
