@@ -198,7 +198,10 @@ def load_run_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] 
         raise ConfigError(_yaml_message(exc)) from None
     except OmegaConfBaseException as exc:
         raise ConfigError(f"{path}: {_omegaconf_message(exc)}") from None
-    return validate(raw)
+    try:
+        return validate(raw)
+    except ConfigError as exc:  # e.g. a run written by an older version with other keys
+        raise ConfigError(f"{path}: {exc}") from None
 
 
 # ---------------------------------------------------------------------------- module configs
