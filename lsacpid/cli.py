@@ -4,11 +4,17 @@ library, turn expected errors into one-line messages with exit code 2."""
 from __future__ import annotations
 
 import functools
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Optional, TypeVar
 
 import typer
+
+try:  # Typer 0.2x ships its own copy of Click; earlier releases use Click itself
+    from typer._click import exceptions as click_errors
+except ImportError:  # pragma: no cover
+    from click import exceptions as click_errors
 
 from lsacpid.errors import LsacpidError
 
@@ -42,6 +48,23 @@ def _import_pybullet_quietly() -> None:
         os.dup2(saved, 2)
         os.close(saved)
         os.close(devnull)
+
+
+def run() -> None:
+    """Console-script entry: ``app()``, with Click's usage errors (an unknown option, a
+    non-integer ``--episodes``) printed as one ``error:`` line too, exit code 2."""
+    try:
+        code = app(standalone_mode=False)
+    except click_errors.NoArgsIsHelpError as exc:
+        typer.echo(exc.format_message(), err=True)  # the help text, as `lsacpid` alone prints
+        sys.exit(exc.exit_code)
+    except click_errors.ClickException as exc:
+        typer.echo(f"error: {exc.format_message()}", err=True)
+        sys.exit(exc.exit_code)
+    except click_errors.Abort:
+        typer.echo("aborted", err=True)
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 def user_errors(fn: F) -> F:

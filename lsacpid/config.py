@@ -165,6 +165,7 @@ def validate(raw: DictConfig | dict) -> Config:
     load_path(cfg.path)  # unknown name, malformed or open-loop path: ConfigError now
     cfg.robot.validate()
     cfg.sim.validate()
+    cfg.perception.validate()
     agent_config(cfg)
     reward_config(cfg)
     if not cfg.run.name:

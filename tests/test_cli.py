@@ -110,3 +110,20 @@ def test_resume_through_the_cli_raises_the_budget(run_dir, tmp_path):
         assert [r["episode"] for r in csv.DictReader(f)] == ["1", "2", "3"]
     with open(run_dir / "metrics.csv", newline="") as f, open(copy / "metrics.csv", newline="") as g:
         assert list(csv.DictReader(f)) == list(csv.DictReader(g))[:2]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["test", "RUN", "--episodes", "abc"], "error: Invalid value for '--episodes'"),
+    (["train", "--no-such-option"], "error: No such option: --no-such-option"),
+    (["no-such-command"], "error: No such command 'no-such-command'."),
+])
+def test_console_script_usage_errors_are_one_line(run_dir, args, message):
+    """The installed ``lsacpid`` (``cli.run``) words Click's own usage errors as one line too."""
+    import subprocess
+    import sys
+
+    args = [str(run_dir) if a == "RUN" else a for a in args]
+    proc = subprocess.run([sys.executable, "-c", "from lsacpid.cli import run; run()", *args],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().startswith(message) and len(proc.stderr.strip().splitlines()) == 1
