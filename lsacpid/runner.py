@@ -33,8 +33,6 @@ import csv
 import dataclasses
 import itertools
 import math
-import os
-import tempfile
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -47,7 +45,8 @@ from lsacpid.agent.lsac import LSAC, read_checkpoint
 from lsacpid.config import Config, agent_config, env_config, load_run_config, to_yaml, validate
 from lsacpid.env import LineFollowEnv
 from lsacpid.errors import CheckpointError, ConfigError
-from lsacpid.metrics import METRICS_COLUMNS, SUCCESS_WINDOW, convergence_episode, rolling_success_rate
+from lsacpid.fileio import atomic_open, atomic_write_text, csv_cells, flush_to_disk, write_csv
+from lsacpid.metrics import METRICS_COLUMNS, convergence_episode, final_success_rate
 
 RUN_FORMAT = "lsacpid-run-1"
 EVAL_COLUMNS = ("episode", "env_steps", "trials", "successes", "success_rate", "mean_abs_em",
@@ -56,8 +55,6 @@ TEST_COLUMNS = ("trial", "seed", "success", "fail_reason", "steps", "distance_m"
                 "mean_abs_em", "return_shaped", "return_raw")
 #: Keys a resume may change (the budget); anything else must equal the stored config.
 RESUMABLE_KEYS = ("episodes", "env_steps")
-_UMASK = os.umask(0)
-os.umask(_UMASK)
 # independent seed streams per purpose
 _TRAIN, _EVAL, _TEST = 0, 1, 2
 
@@ -152,7 +149,7 @@ def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: b
     # nothing on disk changes before the config and checkpoint have been read and checked
     run_dir.mkdir(parents=True, exist_ok=True)
     metrics_csv, eval_csv = run_dir / "metrics.csv", run_dir / "eval.csv"
-    _atomic_write_text(run_dir / "config.yaml", to_yaml(cfg))  # on resume: the raised budget
+    atomic_write_text(run_dir / "config.yaml", to_yaml(cfg))  # on resume: the raised budget
     _truncate_csv(metrics_csv, METRICS_COLUMNS, episode)
     _truncate_csv(eval_csv, EVAL_COLUMNS, episode)
 
@@ -169,14 +166,14 @@ def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: b
                 row = run_episode(env, agent, episode_seed(cfg.seed, _TRAIN, episode), learn=True)
                 env_steps += row["steps"]
                 successes.append(row["success"])
-                rate = float(rolling_success_rate(np.array(successes), SUCCESS_WINDOW)[-1])
+                rate = final_success_rate(np.array(successes))
                 wall = wall0 + time.perf_counter() - t0
                 metrics_w.writerow(_metrics_row(row, episode, env_steps, wall, rate))
-                _sync(mf)
+                flush_to_disk(mf)
                 if rc.eval_every and episode % rc.eval_every == 0:
                     result = summarize(evaluate(env, agent, rc.eval_episodes, cfg.seed, _EVAL))
-                    eval_w.writerow(_fmt({"episode": episode, "env_steps": env_steps, **result}))
-                    _sync(ef)
+                    eval_w.writerow(csv_cells({"episode": episode, "env_steps": env_steps, **result}))
+                    flush_to_disk(ef)
                     score = (result["success_rate"], -result["mean_abs_em"])
                     if best is None or score > best:
                         best = score
@@ -196,7 +193,7 @@ def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: b
         "episodes": episode,
         "env_steps": env_steps,
         "wall_s": wall0 + time.perf_counter() - t0,
-        "success_rate": float(rolling_success_rate(np.array(successes), SUCCESS_WINDOW)[-1]) if successes else math.nan,
+        "success_rate": final_success_rate(np.array(successes)),
         "convergence_episode": conv,
         "best_eval": None if best is None else {"success_rate": best[0], "mean_abs_em": -best[1]},
     }
@@ -217,20 +214,7 @@ def _metrics_row(row: dict, episode: int, env_steps: int, wall: float, rate: flo
         "loss_v": row.get("v"),
         "loss_pi": row.get("pi"),
     }
-    return _fmt(out)
-
-
-def _fmt(row: dict) -> dict:
-    """CSV cells: None/NaN as empty (read back as NaN), bools as 0/1, floats with repr precision."""
-    out = {}
-    for k, v in row.items():
-        if v is None or (isinstance(v, float) and math.isnan(v)):
-            out[k] = ""
-        elif isinstance(v, (bool, np.bool_)):
-            out[k] = int(v)
-        else:
-            out[k] = v
-    return out
+    return csv_cells(out)
 
 
 def _resume_config(cfg: Config, run_dir: Path) -> Config:
@@ -271,15 +255,8 @@ def _save_run_checkpoint(path: Path, agent: LSAC, episode: int, env_steps: int, 
         "agent": agent.state_dict(include_buffer=True),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = _tmp_beside(path)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(state, f)
-            _sync(f)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path, "wb") as f:
+        torch.save(state, f)
 
 
 def _read_run_checkpoint(path: Path) -> dict:
@@ -386,31 +363,6 @@ def cross_validation_tables(labels: list[str], paths: list[str], results: list[l
 
 
 # ---------------------------------------------------------------------------- files
-def _sync(f) -> None:
-    f.flush()
-    os.fsync(f.fileno())
-
-
-def _tmp_beside(path: Path) -> tuple[int, str]:
-    """A temporary file in ``path``'s folder (for an atomic ``os.replace``), with the
-    permissions a plain ``open`` would give (mkstemp makes it private)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.chmod(tmp, 0o666 & ~_UMASK)
-    return fd, tmp
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    fd, tmp = _tmp_beside(path)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            _sync(f)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _truncate_csv(path: Path, columns: Iterable[str], episode: int) -> None:
     """Rewrite ``path`` (atomically) with its header and the rows of episodes <= ``episode``;
     a partial last line (a write cut by a kill) is dropped."""
@@ -425,24 +377,10 @@ def _truncate_csv(path: Path, columns: Iterable[str], episode: int) -> None:
                     ok = False
                 if ok:
                     rows.append(r)
-    fd, tmp = _tmp_beside(path)
-    with os.fdopen(fd, "w", newline="") as f:
+    with atomic_open(path, newline="") as f:
         w = csv.DictWriter(f, columns)
         w.writeheader()
         w.writerows(rows)
-        _sync(f)
-    os.replace(tmp, path)
-
-
-def write_csv(path: Path, columns: Iterable[str], rows: list[dict]) -> None:
-    """Write rows atomically (used for test and cross-validation results)."""
-    fd, tmp = _tmp_beside(path)
-    with os.fdopen(fd, "w", newline="") as f:
-        w = csv.DictWriter(f, list(columns), extrasaction="ignore")
-        w.writeheader()
-        w.writerows(_fmt(r) for r in rows)
-        _sync(f)
-    os.replace(tmp, path)
 
 
 # ---------------------------------------------------------------------------- progress

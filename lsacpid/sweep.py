@@ -46,6 +46,7 @@ import numpy as np
 import yaml
 
 from lsacpid.errors import ConfigError, LsacpidError
+from lsacpid.fileio import atomic_write_text, write_csv
 from lsacpid.metrics import (
     SUCCESS_WINDOW,
     convergence_episode,
@@ -189,13 +190,6 @@ def default_sweep_name(overrides: Sequence[str], seeds: int) -> str:
 # ---------------------------------------------------------------- one trial (worker side)
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    """The runner's atomic text write (temporary file beside ``path``, then ``os.replace``)."""
-    from lsacpid.runner import _atomic_write_text
-
-    _atomic_write_text(path, text)
-
-
 def _lookup(tree: Any, dotted: str) -> Any:
     """``tree['a']['b']`` for ``'a.b'``; None where missing."""
     for part in dotted.split("."):
@@ -266,7 +260,7 @@ def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
         runner.train(cfg, run_dir, resume=resume, progress=False)
         result.update(trial_stats(run_dir))
         result.update(status="done", error="")
-        _atomic_write(run_dir / DONE_FILE, json.dumps(result, indent=2))
+        atomic_write_text(run_dir / DONE_FILE, json.dumps(result, indent=2))
     except Exception as exc:  # a failing trial is recorded; the sweep goes on
         message = f"{type(exc).__name__}: {exc}".splitlines()[0]
         result.update(status="failed", error=message)
@@ -279,7 +273,7 @@ def _write_error(run_dir: Path, text: str) -> None:
     to lose the result, which is also returned to the driver."""
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
-        _atomic_write(run_dir / ERROR_FILE, text)
+        atomic_write_text(run_dir / ERROR_FILE, text)
     except OSError:
         pass
 
@@ -331,7 +325,7 @@ def _record_trials(sweep_dir: Path, trials: Sequence[Trial]) -> None:
             )
         known[t.trial_id] = {"overrides": list(t.overrides), "swept": dict(t.swept)}
     sweep_dir.mkdir(parents=True, exist_ok=True)
-    _atomic_write(sweep_dir / SWEEP_FILE, yaml.safe_dump({"trials": known}, sort_keys=False))
+    atomic_write_text(sweep_dir / SWEEP_FILE, yaml.safe_dump({"trials": known}, sort_keys=False))
 
 
 def _validate(trials: Sequence[Trial]) -> None:
@@ -529,8 +523,6 @@ def aggregate(results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 def write_tables(sweep_dir: Path, results: Sequence[dict[str, Any]]) -> None:
     """Write ``trials.csv`` (one row per trial) and ``aggregate.csv`` (one per swept value),
     atomically, NaN as an empty cell."""
-    from lsacpid.runner import write_csv
-
     keys = _group_keys(results)
     trial_rows = [
         {**{k: r["swept"].get(k, "") for k in keys}, SEED_KEY: r["swept"].get(SEED_KEY, ""), **r}

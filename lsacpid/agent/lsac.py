@@ -49,7 +49,6 @@ import dataclasses
 import json
 import os
 import random
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,6 +59,7 @@ from lsacpid.agent.buffer import Batch, ReplayBuffer
 from lsacpid.agent.networks import (LOG_STD_MAX, LOG_STD_MIN, Actor, QEnsemble, ValueNet,
                                     squashed_gaussian_log_prob)
 from lsacpid.errors import CheckpointError, ConfigError, LsacpidError
+from lsacpid.fileio import atomic_open
 
 CHECKPOINT_FORMAT = "lsacpid-agent-2"
 # config fields that fix tensor shapes: a checkpoint must agree with the agent on these
@@ -332,16 +332,8 @@ class LSAC:
         """Write the state atomically: a temporary file in the same folder, then ``os.replace``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                torch.save(self.state_dict(include_buffer), f)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_open(path, "wb") as f:
+            torch.save(self.state_dict(include_buffer), f)
 
     def load(self, path: str | os.PathLike) -> None:
         """Restore this agent from a checkpoint file (``CheckpointError`` if unusable)."""
