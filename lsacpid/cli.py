@@ -30,24 +30,6 @@ app = typer.Typer(
 @app.callback()
 def main() -> None:
     """LSAC-PID line following: simulate, perceive, train, test, sweep and plot."""
-    _import_pybullet_quietly()
-
-
-def _import_pybullet_quietly() -> None:
-    """Import pybullet with file descriptor 2 closed off: it prints its build time on stderr at
-    import, which would make an error message two lines."""
-    import os
-    import sys
-
-    sys.stderr.flush()
-    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 2)
-        import pybullet  # noqa: F401
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(devnull)
 
 
 def run() -> None:

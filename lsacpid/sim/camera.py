@@ -22,10 +22,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-import pybullet as p
 
 from lsacpid.errors import ConfigError
-from lsacpid.sim.client import connect_direct
+from lsacpid.sim.client import connect_direct, p
 
 
 @dataclass

@@ -19,9 +19,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pybullet as p
-
 from lsacpid.errors import ConfigError
+from lsacpid.sim.client import p
 from lsacpid.sim.camera import CameraConfig
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import pybullet as p
 
 from lsacpid.errors import ConfigError
-from lsacpid.sim.client import connect_direct
+from lsacpid.sim.client import connect_direct, p
 
 
 @dataclass
