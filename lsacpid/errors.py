@@ -12,3 +12,11 @@ class ConfigError(LsacpidError):
 
 class CheckpointError(LsacpidError):
     """A checkpoint file is missing, corrupt, or does not match the agent it is loaded into."""
+
+
+def check_ranges(prefix: str, obj: object, checks: dict[str, bool]) -> None:
+    """Raise ``ConfigError`` for the first field of ``obj`` whose check failed, named
+    ``<prefix>.<field>`` with its value (``checks`` maps field names to the check's result)."""
+    for key, ok in checks.items():
+        if not ok:
+            raise ConfigError(f"{prefix}.{key}: out of range ({getattr(obj, key)!r})")

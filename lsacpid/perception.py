@@ -63,7 +63,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from lsacpid.errors import ConfigError
+from lsacpid.errors import check_ranges
 
 
 @dataclass
@@ -104,9 +104,7 @@ class PerceptionConfig:
             "min_span_m": self.min_span_m >= 0,
             "curvature_group": 0 < self.curvature_group <= 1 / 3,
         }
-        for key, ok in checks.items():
-            if not ok:
-                raise ConfigError(f"perception.{key}: out of range ({getattr(self, key)!r})")
+        check_ranges("perception", self, checks)
 
 
 @dataclass(frozen=True, eq=False)

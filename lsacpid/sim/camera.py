@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from lsacpid.errors import ConfigError
+from lsacpid.errors import check_ranges
 from lsacpid.sim.client import connect_direct, p
 
 
@@ -52,9 +52,7 @@ class CameraConfig:
             "near": 0 < self.near < self.mount_z,
             "far": self.far > self.near,
         }
-        for key, ok in checks.items():
-            if not ok:
-                raise ConfigError(f"robot.camera.{key}: out of range ({getattr(self, key)!r})")
+        check_ranges("robot.camera", self, checks)
 
 
 def intrinsics(cam: CameraConfig) -> np.ndarray:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
-from lsacpid.errors import ConfigError
+from lsacpid.errors import check_ranges
 from lsacpid.sim.client import connect_direct, p
 
 
@@ -45,14 +45,7 @@ class SimConfig:
             "texture_m_per_px": 0 < self.texture_m_per_px <= self.line_width,
             "texture_margin": self.texture_margin >= 0,
         }
-        for key, ok in checks.items():
-            if not ok:
-                raise ConfigError(f"sim.{key}: out of range ({getattr(self, key)!r})")
-
-    @property
-    def physics_dt(self) -> float:
-        """Length of one physics sub-step, s."""
-        return self.control_period / self.physics_substeps
+        check_ranges("sim", self, checks)
 
 
 class World:
