@@ -14,6 +14,7 @@ import time
 from collections import defaultdict
 
 import lsacpid.env as env_module
+from lsacpid.baseline import DEFAULT_GAINS
 from lsacpid.control import action_from_gains
 from lsacpid.env import LineFollowEnv
 
@@ -39,7 +40,7 @@ def main() -> None:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
 
     env = LineFollowEnv(path=args.path)
-    action = action_from_gains([1.0, 0.1, 0.0, 0.0, 0.0, 0.0], env.cfg.control)
+    action = action_from_gains(DEFAULT_GAINS, env.cfg.control)
     env.reset(seed=0)
     for _ in range(50):  # warm-up (renderer built, caches)
         env.step(action)

@@ -20,6 +20,7 @@ import time
 import cv2
 import numpy as np
 
+from lsacpid.env import add_pixel_noise
 from lsacpid.perception import PerceptionConfig, perceive
 from lsacpid.sim import Simulation
 from lsacpid.sim.camera import CameraConfig, ground_from_pixel
@@ -40,8 +41,7 @@ def frames(path: str, cam: CameraConfig, n: int, noise: float, seed: int = 0) ->
             x, y, h = track.point_at(s)
             off, dh = rng.uniform(-0.03, 0.03), rng.uniform(-0.15, 0.15)
             sim.reset((x - off * math.sin(h), y + off * math.cos(h), h + dh))
-            img = sim.camera_image().astype(float) + rng.normal(0.0, noise, (cam.height, cam.width))
-            out.append(np.clip(np.rint(img), 0, 255).astype(np.uint8))
+            out.append(add_pixel_noise(sim.camera_image(), noise, rng))
     return out
 
 

@@ -112,6 +112,17 @@ def with_overrides(cfg: EnvConfig, overrides: dict[str, Any]) -> EnvConfig:
     return dataclasses.replace(cfg, **changes)
 
 
+def add_pixel_noise(gray: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
+    """The env's sensor noise on a uint8 frame: Gaussian, ``std`` grey levels, clipped to
+    [0, 255] (float32 arithmetic: cheap on the hot path). ``std`` 0 returns the frame as is."""
+    if std <= 0:
+        return gray
+    noisy = rng.standard_normal(gray.shape, dtype=np.float32)
+    noisy *= std
+    noisy += gray
+    return np.clip(noisy, 0, 255, out=noisy).astype(np.uint8)
+
+
 class LineFollowEnv(gym.Env):
     """Camera line following with a two-loop incremental PID whose six gains are the action.
 
@@ -234,12 +245,7 @@ class LineFollowEnv(gym.Env):
     def _observe(self) -> None:
         """Camera frame + noise -> perception; measured v, ω + noise; e_m, e_c, points."""
         ep, rng = self.cfg.episode, self.np_random
-        gray = to_gray(self.sim.camera_image())
-        if ep.image_noise_std > 0:
-            noisy = rng.standard_normal(gray.shape, dtype=np.float32)
-            noisy *= ep.image_noise_std
-            noisy += gray
-            gray = np.clip(noisy, 0, 255, out=noisy).astype(np.uint8)
+        gray = add_pixel_noise(to_gray(self.sim.camera_image()), ep.image_noise_std, rng)
         self.frame = gray
         p = perceive(gray, self.cfg.perception, self.h_ground)
         v, w = self.sim.measured_velocity()
