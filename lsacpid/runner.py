@@ -261,14 +261,7 @@ def _save_run_checkpoint(path: Path, agent: LSAC, episode: int, env_steps: int, 
 
 def _read_run_checkpoint(path: Path) -> dict:
     """A run checkpoint (``weights_only`` load); ``CheckpointError`` if unusable."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises many types for a damaged file
-        first = (str(exc).strip().splitlines() or [""])[0][:200]
-        raise CheckpointError(f"checkpoint {path} is corrupt or unreadable ({type(exc).__name__}: {first})") from None
-    if not isinstance(state, dict) or state.get("format") != RUN_FORMAT:
-        raise CheckpointError(f"{path} is not an lsacpid run checkpoint")
-    return state
+    return read_checkpoint(path, RUN_FORMAT, "run")
 
 
 def load_agent(cfg: Config, run_dir: str | Path, obs_dim: int, act_dim: int) -> tuple[LSAC, Path]:

@@ -130,3 +130,18 @@ def test_test_run_is_deterministic_and_cached(run4):
     assert not cached and other["trials"] == 3 and len(rows(out)) == 3
     assert rows(run4 / "test_short_path.old1.csv") == table  # the older test is kept
     assert rows(out)[:2] == table  # same seeds, same deterministic policy: same first trials
+
+
+def test_resume_rejects_a_corrupt_or_foreign_latest_checkpoint(run4, tmp_path):
+    """A damaged latest.pt, or an agent checkpoint in its place, is a one-line CheckpointError."""
+    import shutil
+
+    broken = tmp_path / "broken"
+    shutil.copytree(run4, broken)
+    latest = broken / "checkpoints" / "latest.pt"
+    latest.write_bytes(b"\x00not a checkpoint")
+    with pytest.raises(CheckpointError, match="corrupt or unreadable"):
+        runner.train(config.load_run_config(broken), broken, resume=True, progress=False)
+    shutil.copyfile(run4 / "checkpoints" / "best.pt", latest)  # an agent's, not a run's
+    with pytest.raises(CheckpointError, match="not an lsacpid run checkpoint"):
+        runner.train(config.load_run_config(broken), broken, resume=True, progress=False)

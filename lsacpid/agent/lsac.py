@@ -352,10 +352,11 @@ class LSAC:
         return agent
 
 
-def read_checkpoint(path: str | os.PathLike) -> dict:
-    """``torch.load(weights_only=True)`` of an agent checkpoint onto the CPU (``load_state_dict``
+def read_checkpoint(path: str | os.PathLike, fmt: str = CHECKPOINT_FORMAT, kind: str = "agent") -> dict:
+    """``torch.load(weights_only=True)`` of a checkpoint onto the CPU (``load_state_dict``
     copies into the agent's device); ``CheckpointError`` if the file is missing, unreadable, or
-    not an lsacpid agent checkpoint."""
+    not an lsacpid ``kind`` checkpoint of format ``fmt`` (the runner reads its run checkpoints,
+    which wrap an agent's state, with its own format tag)."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint not found: {path}")
@@ -363,8 +364,8 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
         sd = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many types for a damaged file (pickle, zip, runtime)
         raise CheckpointError(f"checkpoint {path} is corrupt or unreadable: {_one_line(exc)}") from None
-    if not isinstance(sd, dict) or sd.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path} is not an lsacpid agent checkpoint (format {CHECKPOINT_FORMAT})")
+    if not isinstance(sd, dict) or sd.get("format") != fmt:
+        raise CheckpointError(f"{path} is not an lsacpid {kind} checkpoint (format {fmt})")
     return sd
 
 
