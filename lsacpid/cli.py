@@ -49,6 +49,14 @@ def run() -> None:
     sys.exit(code if isinstance(code, int) else 0)
 
 
+def _check_png_out(out: Path) -> None:
+    """An ``--out`` image must be a .png name in an existing folder (checked before any work)."""
+    if not out.parent.is_dir():
+        raise LsacpidError(f"--out: folder does not exist: {out.parent}")
+    if out.suffix.lower() != ".png":
+        raise LsacpidError(f"--out: expected a .png file name, got {out.name}")
+
+
 def user_errors(fn: F) -> F:
     """Turn an ``LsacpidError`` (and a missing file) into one line on stderr and exit code 2."""
 
@@ -336,10 +344,7 @@ def show_path(
     from lsacpid.sim.preview import path_preview
     from lsacpid.track import load_path
 
-    if not out.parent.is_dir():
-        raise LsacpidError(f"--out: folder does not exist: {out.parent}")
-    if out.suffix.lower() != ".png":
-        raise LsacpidError(f"--out: expected a .png file name, got {out.name}")
+    _check_png_out(out)
     track = load_path(path)
     cfg = compose(list(overrides or []))
     with Simulation(track, cfg.sim, cfg.robot) as sim:
@@ -415,10 +420,7 @@ def perceive(
     if gray is None:
         raise LsacpidError(f"cannot read image: {image}")
     if out is not None:
-        if not out.parent.is_dir():
-            raise LsacpidError(f"--out: folder does not exist: {out.parent}")
-        if out.suffix.lower() != ".png":
-            raise LsacpidError(f"--out: expected a .png file name, got {out.name}")
+        _check_png_out(out)
     cam = _camera_from_yaml(camera) if camera is not None else CameraConfig()
     h, w = gray.shape
     if (cam.width, cam.height) != (w, h):
