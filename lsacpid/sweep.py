@@ -28,7 +28,6 @@ Choices:
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import json
 import math
@@ -256,7 +255,7 @@ def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
         from lsacpid.config import compose
 
         cfg = compose(list(trial.overrides), trial.config_dir)
-        result["lam"] = _as_float(_lookup(dataclasses.asdict(cfg), LAMBDA_KEY))
+        result["lam"] = float(cfg.algo.lam)
         runner.train(cfg, run_dir, resume=resume, progress=False)
         result.update(trial_stats(run_dir))
         result.update(status="done", error="")
@@ -336,21 +335,14 @@ def _validate(trials: Sequence[Trial]) -> None:
         compose(list(t.overrides), t.config_dir)
 
 
-def _load_done(trial: Trial) -> dict[str, Any] | None:
-    path = Path(trial.run_dir) / DONE_FILE
-    if not path.is_file():
-        return None
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:
-        return None  # cannot happen with atomic writes; treat as unfinished
-
-
-def _plan(trial: Trial) -> bool | None:
-    """None: finished (skip). Otherwise the ``resume`` flag for ``run_trial``."""
+def _plan(trial: Trial) -> dict[str, Any] | bool:
+    """A finished trial's recorded result (skip it); otherwise the ``resume`` flag for
+    ``run_trial`` (a failed trial's folder is set aside and the trial starts afresh)."""
     run_dir = Path(trial.run_dir)
-    if (run_dir / DONE_FILE).is_file():
-        return None
+    try:
+        return json.loads((run_dir / DONE_FILE).read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        pass  # not finished (an unreadable marker cannot happen with atomic writes)
     if (run_dir / ERROR_FILE).is_file():
         _aside(run_dir)
         return False
@@ -451,13 +443,12 @@ def run_sweep(
     report = SweepReport(sweep_dir=sweep_dir, results=[])
     jobs = []
     for t in trials:
-        resume = _plan(t)
-        done = _load_done(t) if resume is None else None
-        if done is not None:
-            report.results.append(done)
+        plan = _plan(t)
+        if isinstance(plan, dict):
+            report.results.append(plan)
             report.skipped.append(t.trial_id)
         else:
-            jobs.append((t, bool(resume)))
+            jobs.append((t, plan))
     if on_start:
         on_start(len(jobs), len(report.skipped))
     if jobs:
