@@ -37,11 +37,11 @@ def main() -> None:
     print(f"{a.path}, 1 torch thread, batch {base.algo.batch_size}, load average {os.getloadavg()[0]:.1f}")
     for width in [int(w) for w in a.widths.split(",")]:
         cfg = config.compose([f"path={a.path}", f"algo.hidden={width}", "algo.warmup_steps=600"])
-        agent = LSAC(13, 6, config.agent_config(cfg), 0)
+        agent = LSAC(env.observation_space.shape[0], env.action_space.shape[0], config.agent_config(cfg), 0)
         obs, _ = env.reset(seed=0)
-        episode_steps, timed, wall, cpu = 0, 0, 0.0, 0.0
+        timed, wall, cpu = 0, 0.0, 0.0
         while timed < a.steps:
-            learning = agent.total_steps >= 600
+            learning = agent.total_steps >= cfg.algo.warmup_steps
             t0, c0 = time.perf_counter(), time.process_time()
             action = agent.act(obs)
             nxt, r, term, trunc, info = env.step(action)
@@ -50,13 +50,11 @@ def main() -> None:
                 wall += time.perf_counter() - t0
                 cpu += time.process_time() - c0
                 timed += 1
-            episode_steps += 1
             obs = nxt
             if term or trunc:
                 if info["success"] and lap_steps is None:
                     lap_steps = info["steps"]
                 obs, _ = env.reset(seed=agent.total_steps)
-                episode_steps = 0
         ms_cpu, ms_wall = 1e3 * cpu / timed, 1e3 * wall / timed
         lap = lap_steps or 820
         print(f"width {width:3d}: {ms_cpu:5.1f} ms/step CPU ({ms_wall:5.1f} wall); episode of {lap} steps "

@@ -106,7 +106,7 @@ def search_gains(
     for k in range(candidates):
         if k == 0:
             a = np.asarray(start, float)
-        elif k < max(candidates // 2, 1) or best is None:
+        elif k < max(candidates // 2, 1):  # best is set from k = 0 on
             a = rng.uniform(-1.0, 1.0, 6)
         else:
             a = np.clip(best.action + rng.normal(0.0, PERTURB_SIGMA, 6), -1.0, 1.0)

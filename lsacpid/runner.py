@@ -268,7 +268,8 @@ def load_agent(cfg: Config, run_dir: str | Path, obs_dim: int, act_dim: int) -> 
     """The trained agent of a run: ``best.pt`` if an evaluation wrote one, else ``latest.pt``."""
     ckpt_dir = Path(run_dir) / "checkpoints"
     best, latest = ckpt_dir / "best.pt", ckpt_dir / "latest.pt"
-    acfg = dataclasses.replace(agent_config(cfg), buffer_size=agent_config(cfg).batch_size, device="cpu")
+    acfg = agent_config(cfg)
+    acfg = dataclasses.replace(acfg, buffer_size=acfg.batch_size, device="cpu")  # acting only
     agent = LSAC(obs_dim, act_dim, acfg, cfg.seed)
     if best.exists():
         sd, used = read_checkpoint(best), best
