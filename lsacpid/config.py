@@ -142,7 +142,7 @@ def compose(overrides: list[str] | tuple[str, ...] = (), config_dir: str | None 
     except yaml.YAMLError as exc:
         raise ConfigError(_yaml_message(exc)) from None
     except HydraException as exc:
-        raise ConfigError(_hydra_message(exc)) from None
+        raise ConfigError(hydra_message(exc)) from None
     except OmegaConfBaseException as exc:
         raise ConfigError(_omegaconf_message(exc)) from None
     return validate(raw)
@@ -256,7 +256,8 @@ def _omegaconf_message(exc: OmegaConfBaseException) -> str:
     return f"{key}: {first}" if key else _one_line(first)
 
 
-def _hydra_message(exc: HydraException) -> str:
+def hydra_message(exc: HydraException) -> str:
+    """One line for a Hydra error (unknown group option, missing config, bad override syntax)."""
     text = str(exc)
     if isinstance(exc, MissingConfigException):
         m = re.search(r"Could not find '([^/']+)/([^']+)'", text)

@@ -108,10 +108,12 @@ def parse_overrides(overrides: Sequence[str]) -> tuple[list[str], list[tuple[str
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
 
+    from lsacpid.config import hydra_message
+
     try:
         parsed = OverridesParser.create().parse_overrides(list(overrides))
     except HydraException as exc:
-        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
+        raise ConfigError(hydra_message(exc)) from None
     fixed: list[str] = []
     swept: list[tuple[str, list[str]]] = []
     seen: set[str] = set()
