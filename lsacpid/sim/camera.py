@@ -119,19 +119,25 @@ def world_to_robot(pose: tuple[float, float, float], pts: np.ndarray) -> np.ndar
 
 
 # -- rendering -------------------------------------------------------------------------------
-def view_matrix(cam: CameraConfig, x: float, y: float, yaw: float) -> np.ndarray:
-    """OpenGL view matrix (4x4, world -> eye; eye x right, y up, looking down -z) of the camera
-    on a robot at planar pose (x, y, yaw)."""
+def eye_from_robot(cam: CameraConfig) -> np.ndarray:
+    """OpenGL eye transform (4x4) of the camera in the robot frame: robot -> eye (eye x right,
+    y up, looking down -z). The mount is fixed on the body, so this is built once per camera."""
     c, r = mount_pose(cam)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    centre = np.array([x, y, 0.0]) + rz @ c
-    axes = rz @ r  # columns: camera right, down, forward in the world
-    gl = np.column_stack([axes[:, 0], -axes[:, 1], -axes[:, 2]])  # right, up, backward
+    gl = np.column_stack([r[:, 0], -r[:, 1], -r[:, 2]])  # right, up, backward in the robot frame
     m = np.eye(4)
     m[:3, :3] = gl.T
-    m[:3, 3] = -gl.T @ centre
+    m[:3, 3] = -gl.T @ c
     return m
+
+
+def view_matrix(eye_robot: np.ndarray, x: float, y: float, yaw: float) -> np.ndarray:
+    """OpenGL view matrix (4x4, world -> eye) of a camera whose ``eye_from_robot`` is
+    ``eye_robot``, on a robot at planar pose (x, y, yaw): only the body pose changes per frame."""
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    robot_world = np.array(  # world -> robot: the inverse of the planar body pose
+        [[cy, sy, 0.0, -cy * x - sy * y], [-sy, cy, 0.0, sy * x - cy * y], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    )
+    return eye_robot @ robot_world
 
 
 def projection_matrix(cam: CameraConfig) -> np.ndarray:
@@ -212,10 +218,11 @@ class GroundRenderer:
             body = self.client.createMultiBody(0, -1, vis)
             self.client.changeVisualShape(body, -1, textureUniqueId=tex_id, rgbaColor=[1, 1, 1, 1])
         self._proj = projection_matrix(cam).T.ravel().tolist()  # PyBullet wants column-major
+        self._eye_robot = eye_from_robot(cam)  # the mount is fixed: only the body pose moves
 
     def render(self, x: float, y: float, yaw: float) -> np.ndarray:
         """The camera image of a robot at planar pose (x, y, yaw): (H, W) uint8 grayscale."""
-        view = view_matrix(self.cam, x, y, yaw).T.ravel().tolist()
+        view = view_matrix(self._eye_robot, x, y, yaw).T.ravel().tolist()
         shape = (self.cam.height, self.cam.width)
         _, _, rgba, depth, _ = self.client.getCameraImage(
             self.cam.width, self.cam.height, view, self._proj,
