@@ -32,6 +32,7 @@ LOG_STD_MAX = 2.0
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 _LOG_2 = math.log(2.0)
 _relu_backward_ = torch.ops.aten.threshold_backward.grad_input  # grad * (h > 0), in place
+_ROW_BLOCK = 32  # row granularity of QEnsemble.min_input_grad's products
 
 
 def squashed_gaussian_log_prob(u: torch.Tensor, eps: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
@@ -57,7 +58,7 @@ class Workspace:
         self.delta = [None] + [torch.empty(n, batch, d, device=dev) for d in dims[1:-1]]
         self.inputs: list[torch.Tensor] = []
         # row buffers of QEnsemble.min_input_grad: gathered activations and per-layer deltas
-        self.rows_h = torch.empty(batch, max(dims[1:-1]), device=dev)
+        self.rows_h = torch.zeros(batch, max(dims[1:-1]), device=dev)  # zeros: padding rows stay finite
         self.rows_delta = [torch.empty(batch, d, device=dev) for d in dims[:-1]]
         self.in_grad = torch.empty(batch, dims[0], device=dev)
 
@@ -157,15 +158,19 @@ class QEnsemble(DenseEnsemble):
         so each member back-propagates only its own rows: half the work of a full backward.
         Parameters get no gradient. Works in ``ws``'s row buffers (no allocation but the index).
         """
+        batch = ws.in_grad.shape[0]
         for i in range(self.n):
             rows = torch.nonzero(argmin == i).squeeze(1)
             b = rows.shape[0]
-            delta = self.weights[-1][i].t().expand(b, -1)  # d Q_i / d(input of the output layer)
+            # the products run on the rows rounded up to a multiple of _ROW_BLOCK (the rows past
+            # b are ignored): a handful of distinct shapes, which oneDNN's primitive cache keeps
+            m = min(batch, -(-b // _ROW_BLOCK) * _ROW_BLOCK)
+            delta = self.weights[-1][i].t().expand(m, -1)  # d Q_i / d(input of the output layer)
             for layer in reversed(range(len(self.weights) - 1)):
-                h = torch.index_select(ws.inputs[layer + 1][i], 0, rows, out=ws.rows_h[:b])
-                relu_grad = _relu_backward_(delta, h, 0.0, grad_input=ws.rows_delta[layer + 1][:b])
-                delta = torch.mm(relu_grad, self.weights[layer][i].t(), out=ws.rows_delta[layer][:b])
-            ws.in_grad.index_copy_(0, rows, delta)
+                torch.index_select(ws.inputs[layer + 1][i], 0, rows, out=ws.rows_h[:b])
+                relu_grad = _relu_backward_(delta, ws.rows_h[:m], 0.0, grad_input=ws.rows_delta[layer + 1][:m])
+                delta = torch.mm(relu_grad, self.weights[layer][i].t(), out=ws.rows_delta[layer][:m])
+            ws.in_grad.index_copy_(0, rows, delta[:b])
         return ws.in_grad
 
 
