@@ -46,12 +46,10 @@ from lsacpid.control import ControlConfig
 from lsacpid.env import EnvConfig, EpisodeConfig
 from lsacpid.errors import ConfigError
 from lsacpid.perception import PerceptionConfig
+from lsacpid.resources import CONFIGS_DIR
 from lsacpid.reward import RewardConfig
 from lsacpid.sim import RobotConfig, SimConfig
 from lsacpid.track import load_path, resolve_path_file
-
-#: The shipped config folder (``configs/`` at the repository root).
-CONFIGS_DIR = Path(__file__).resolve().parent.parent / "configs"
 
 
 @dataclass

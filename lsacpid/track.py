@@ -40,8 +40,7 @@ import numpy as np
 import yaml
 
 from lsacpid.errors import ConfigError
-
-PATHS_DIR = Path(__file__).resolve().parent.parent / "configs" / "paths"
+from lsacpid.resources import PATHS_DIR
 
 SAMPLE_SPACING = 0.01  # m between centre-line samples
 CLOSURE_TOL_M = 0.01  # allowed miss of the loop's end on its start, m
