@@ -31,7 +31,9 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
 import re
+import socket
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -378,6 +380,62 @@ def _import_ray():
     return ray
 
 
+#: Seconds a TCP connect to a Ray address may take before the sweep gives up on it.
+RAY_CONNECT_TIMEOUT_S = 3.0
+
+
+def _ray_host_port(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of a ``host:port`` or ``ray://host[:port]`` address (port 10001 by
+    default for ``ray://``), None for a form Ray resolves itself (no port, another scheme)."""
+    client = address.startswith("ray://")
+    rest = address.removeprefix("ray://").split("/", 1)[0]
+    if "://" in address and not client:
+        return None
+    host, sep, port = rest.rpartition(":")
+    if not sep or "]" in port:  # no port (or a bare IPv6 literal)
+        host, port = rest, ("10001" if client else "")
+    if not port:
+        return None
+    if not port.isdigit() or not 0 < int(port) < 65536:
+        raise LsacpidError(f"bad Ray address {address!r}: the port must be a number, as in host:6379")
+    host = host.strip("[]")
+    if not host:
+        raise LsacpidError(f"bad Ray address {address!r}: no host, as in host:6379")
+    return host, int(port)
+
+
+def _check_ray_address(address: str | None) -> None:
+    """Fail fast (``LsacpidError``) when nothing answers at a Ray cluster address.
+
+    ``ray.init`` retries an unreachable address until Ray's own long timeout (minutes); a TCP
+    connect with a short timeout tells a wrong host or port at once. ``None``/``"local"`` start
+    a local instance (nothing to check); ``"auto"`` is checked through ``RAY_ADDRESS`` when that
+    is set, else Ray fails fast by itself when it finds no running cluster. A port that answers
+    but is not Ray's is left to Ray.
+    """
+    shown = address
+    if address == "auto":
+        address = os.environ.get("RAY_ADDRESS") or None
+        shown = f"{address} (RAY_ADDRESS)"
+    if address in (None, "", "local", "auto"):
+        return
+    target = _ray_host_port(address)
+    if target is None:
+        return
+    try:
+        with socket.create_connection(target, timeout=RAY_CONNECT_TIMEOUT_S):
+            return
+    except socket.gaierror:
+        reason = f"unknown host {target[0]}"
+    except TimeoutError:
+        reason = f"no answer within {RAY_CONNECT_TIMEOUT_S:g} s"
+    except ConnectionRefusedError:
+        reason = "connection refused"
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+    raise LsacpidError(f"cannot reach a Ray cluster at {shown}: {reason}")
+
+
 def _run_ray(
     jobs: Sequence[tuple[Trial, bool]], workers: int, address: str | None
 ) -> Iterator[dict[str, Any]]:
@@ -434,7 +492,8 @@ def run_sweep(
     if workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}")
     if backend == "ray":
-        _import_ray()  # fail before any work if Ray is missing
+        _import_ray()  # fail before any work if Ray is missing or the cluster unreachable
+        _check_ray_address(address)
     sweep_dir = Path(sweep_dir)
     if sweep_dir.exists() and not sweep_dir.is_dir():
         raise ConfigError(f"sweep folder {sweep_dir} is a file")

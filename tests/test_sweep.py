@@ -6,19 +6,21 @@ import csv
 import json
 import math
 import sys
+import time
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from lsacpid.cli import app
-from lsacpid.errors import ConfigError
+from lsacpid.errors import ConfigError, LsacpidError
 from lsacpid.plots import plot_paths
 from lsacpid.sweep import (
     AGGREGATE_CSV,
     DONE_FILE,
     ERROR_FILE,
     TRIALS_CSV,
+    _ray_host_port,
     aggregate,
     default_sweep_name,
     expand_trials,
@@ -207,3 +209,32 @@ def test_ray_backend_without_ray_is_a_one_line_error(tmp_path, monkeypatch):
     assert result.exit_code == 2
     assert result.output.strip().splitlines() == ['error: the ray backend needs Ray: pip install "lsacpid[ray]"']
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("address", ["127.0.0.1:1", "ray://127.0.0.1:1"])
+def test_unreachable_ray_address_fails_fast_with_one_line(tmp_path, address):
+    pytest.importorskip("ray", reason="the ray extra is not installed (pip install -e .[ray])")
+    start = time.monotonic()
+    result = CliRunner().invoke(app, ["sweep-lambda", "algo.lam=0,1", *TINY, "--seeds", "1", "--backend", "ray",
+                                      "--address", address, "--root", str(tmp_path)])
+    assert time.monotonic() - start < 15  # ray.init alone would retry for minutes
+    assert result.exit_code == 2, result.output
+    assert result.output.strip().splitlines() == [
+        f"error: cannot reach a Ray cluster at {address}: connection refused"]
+    assert not any(tmp_path.iterdir())  # failed before any work
+
+
+@pytest.mark.parametrize("address, expected", [
+    ("10.0.0.5:6379", ("10.0.0.5", 6379)),
+    ("ray://head:10001", ("head", 10001)),
+    ("ray://head", ("head", 10001)),  # Ray client's default port
+    ("[::1]:6379", ("::1", 6379)),
+    ("head", None),  # no port: left to Ray
+])
+def test_ray_address_host_port(address, expected):
+    assert _ray_host_port(address) == expected
+
+
+def test_ray_address_with_a_bad_port_is_an_error():
+    with pytest.raises(LsacpidError, match="bad Ray address 'head:abc'"):
+        _ray_host_port("head:abc")
