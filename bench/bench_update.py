@@ -8,8 +8,14 @@ process (SB3 called as in training: ``train(gradient_steps=1)``, once per step) 
 over rounds are compared, so machine load hits both alike; time is this process's CPU time
 (one thread), so other processes on a shared machine slow neither. Widths 64 and 128 are measured the
 same way with fewer rounds. At width 256 our agent is also timed with the optional
-``cpu_matmul=bf16`` (bfloat16 matrix products; not the default). The last line is the ratio
-ours/SB3 at width 256 with the default float32 numerics.
+``cpu_matmul=bf16`` (bfloat16 matrix products; not the default), and so is the float32 floor:
+the 16 hidden-to-hidden products (256 x 256 weights, 512 rows) that the update cannot do
+without (forward of pi, both Q twice, V and target V; weight and input gradients of both Q, V
+and pi; the Jpi input gradient through the minimising critic), on operands as many and as
+large as the update's, plus one fused Adam step over as many parameters as the agent trains,
+and nothing else. SB3's time over that floor is the highest ratio any float32 implementation of
+this update could reach on this machine. The last line is the ratio ours/SB3
+at width 256 with the default float32 numerics.
 
     .venv/bin/python bench/bench_update.py [--rounds 9] [--per-round 25]
 """
@@ -71,6 +77,34 @@ def make_sb3(hidden: int, data):
     return lambda: model.train(gradient_steps=1, batch_size=BATCH)
 
 
+def float32_floor(hidden: int):
+    """The update's 16 irreducible hidden-to-hidden products and its Adam step, alone (see module
+    doc), each product on its own operands as in the update (the caches see the same working set)."""
+    from lsacpid.agent.lsac import LSAC, LSACConfig
+
+    B, H = BATCH, hidden
+    n_params = LSAC(OBS, ACT, LSACConfig(hidden=H, batch_size=B, buffer_size=B, device="cpu")).optimizer \
+        .param_groups[0]["params"][0].numel()
+    flat = torch.nn.Parameter(torch.zeros(n_params))
+    flat.grad = torch.randn(n_params)
+    adam = torch.optim.Adam([flat], lr=3e-4, fused=True)
+    fwd = [(torch.randn(n, B, H), torch.randn(n, H, H), torch.empty(n, B, H)) for n in (1, 2, 2, 1, 1)]
+    grad_w = [(torch.randn(n, B, H), torch.randn(n, B, H), torch.empty(n, H, H)) for n in (2, 1, 1)]
+    grad_in = [(torch.randn(n, B, H), torch.randn(n, H, H), torch.empty(n, B, H)) for n in (2, 1, 1)]
+    min_q = (torch.randn(B, H), torch.randn(H, H), torch.empty(B, H))
+
+    def step() -> None:
+        for h, w, out in fwd:  # pi, Q(s, k_pi), Q(s, k), V(s), V_target(s')
+            torch.bmm(h, w, out=out)
+        for h, d, out in grad_w:  # dJ/dW of Q, V, pi
+            torch.bmm(h.transpose(1, 2), d, out=out)
+        for d, w, out in grad_in:  # back through Q, V, pi's first hidden layer
+            torch.bmm(d, w.transpose(1, 2), out=out)
+        torch.mm(min_q[0], min_q[1].t(), out=min_q[2])  # Jpi: d min Q / dk, row by row
+        adam.step()
+    return step
+
+
 def rate(step, n: int) -> float:
     """Updates per second of this process's CPU time (one thread: robust to other processes'
     load on a shared machine, unlike wall time)."""
@@ -80,12 +114,15 @@ def rate(step, n: int) -> float:
     return n / (time.process_time() - t0)
 
 
-def compare(hidden: int, rounds: int, per_round: int, extra: dict | None = None) -> dict[str, float]:
-    """Median updates/s of each contender over interleaved rounds."""
+def compare(hidden: int, rounds: int, per_round: int, extra: dict | None = None,
+            plain: dict | None = None) -> dict[str, float]:
+    """Median updates/s of each contender over interleaved rounds: ours, SB3, ours with the
+    config changes of ``extra`` and the ready-made step functions of ``plain``."""
     data = random_transitions(5000)
     steps = {"ours": make_ours(hidden, data), "sb3": make_sb3(hidden, data)}
     for name, cfg_kw in (extra or {}).items():
         steps[name] = make_ours(hidden, data, **cfg_kw)
+    steps.update(plain or {})
     for step in steps.values():  # warm-up: allocator, caches, lazy initialisation
         rate(step, 5)
     samples = {name: [] for name in steps}
@@ -107,9 +144,13 @@ def main() -> None:
         r = compare(hidden, max(3, a.rounds // 2), a.per_round)
         print(f"width {hidden:3d}: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
               f"ratio {r['ours'] / r['sb3']:.2f}")
-    r = compare(256, a.rounds, a.per_round, extra={"ours_bf16": {"cpu_matmul": "bf16"}})
+    r = compare(256, a.rounds, a.per_round, extra={"ours_bf16": {"cpu_matmul": "bf16"}},
+                plain={"floor": float32_floor(256)})
     print(f"width 256: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
           f"ours with cpu_matmul=bf16 {r['ours_bf16']:7.1f} upd/s (ratio {r['ours_bf16'] / r['sb3']:.2f})")
+    print(f"float32 floor at width 256: the 16 hidden-layer products and Adam alone {1e3 / r['floor']:.2f} ms "
+          f"({r['floor']:.1f}/s) vs ours {1e3 / r['ours']:.2f} ms, sb3 {1e3 / r['sb3']:.2f} ms per update: "
+          f"no float32 update can exceed ratio {r['floor'] / r['sb3']:.2f}")
     print(f"ratio ours/sb3 at 2 x 256, batch 512: {r['ours'] / r['sb3']:.2f}")
 
 
