@@ -41,8 +41,9 @@ from lsacpid.metrics import (
     moving_average,
     read_metrics_csv,
     rolling_success_rate,
+    steps_per_lap,
 )
-from lsacpid.sweep import DONE_FILE, LAMBDA_KEY, SEED_KEY, SWEEP_FILE, read_sweep_file, resolved_lambda, trial_stats
+from lsacpid.sweep import DONE_FILE, LAMBDA_KEY, SEED_KEY, SWEEP_FILE, read_sweep_file, resolved_lambda
 
 FORMATS = ("png", "pdf")
 
@@ -56,7 +57,9 @@ CURVES = (
 
 @dataclass
 class RunCurves:
-    """The three per-episode curves of one run, and its label."""
+    """The three per-episode curves of one run, its label, and the two per-run figures of the
+    sweep plots: the convergence episode and the steps per lap (mean steps of the successful
+    episodes among the last ``SUCCESS_WINDOW``, as ``sweep.trial_stats`` counts them)."""
 
     name: str
     label: str
@@ -65,6 +68,7 @@ class RunCurves:
     tracking_error: np.ndarray
     success_rate: np.ndarray
     convergence: int | None
+    steps_per_lap: float
 
 
 def run_label(run_dir: Path) -> str:
@@ -77,7 +81,8 @@ def run_label(run_dir: Path) -> str:
 
 
 def load_run(run_dir: str | Path) -> RunCurves:
-    """Read a run folder's ``metrics.csv`` into curves; a folder without one is an error."""
+    """Read a run folder's ``metrics.csv`` into curves; a folder without one is an error.
+    This is the one read of the file: every figure is drawn from what it returns."""
     run_dir = Path(run_dir)
     if not (run_dir / "metrics.csv").is_file():
         raise LsacpidError(f"{run_dir}: no metrics.csv (not a run folder)")
@@ -98,6 +103,7 @@ def load_run(run_dir: str | Path) -> RunCurves:
         tracking_error=m["mean_abs_em"],
         success_rate=rolling_success_rate(success),
         convergence=convergence_episode(success),
+        steps_per_lap=steps_per_lap(success[-SUCCESS_WINDOW:], m["steps"][-SUCCESS_WINDOW:]),
     )
 
 
@@ -142,10 +148,8 @@ def _draw(ax: Axes, run: RunCurves, stem: str, smooth: int, color, label: str | 
         _mark_convergence(ax, run, color)
 
 
-def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, smooth: int | None = None) -> list[Path]:
-    """The three training curves of one run into ``out_dir`` (default ``RUN_DIR/plots``)."""
-    run = load_run(run_dir)
-    out = Path(out_dir) if out_dir is not None else Path(run_dir) / "plots"
+def plot_run(run: RunCurves, out_dir: Path, smooth: int | None = None) -> list[Path]:
+    """The three training curves of one (loaded) run into ``out_dir``."""
     smooth = smooth or default_smooth(len(run.episode))
     written = []
     for stem, ylabel in CURVES:
@@ -153,13 +157,12 @@ def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, smooth: int
         ax = fig.subplots()
         _draw(ax, run, stem, smooth, "C0", None)
         _episode_axes(ax, ylabel, run.label)
-        written += _save(fig, out, stem)
+        written += _save(fig, out_dir, stem)
     return written
 
 
-def plot_comparison(run_dirs: Sequence[str | Path], out_dir: str | Path, smooth: int | None = None) -> list[Path]:
-    """Reward, error and success rate of several runs on shared axes (LSAC vs SAC)."""
-    runs = [load_run(d) for d in run_dirs]
+def plot_comparison(runs: Sequence[RunCurves], out_dir: Path, smooth: int | None = None) -> list[Path]:
+    """Reward, error and success rate of several (loaded) runs on shared axes (LSAC vs SAC)."""
     smooth = smooth or default_smooth(max(len(r.episode) for r in runs))
     fig = Figure(figsize=(15, 3.8))
     axes = fig.subplots(1, 3)
@@ -169,7 +172,7 @@ def plot_comparison(run_dirs: Sequence[str | Path], out_dir: str | Path, smooth:
     for ax, (letter, (_, ylabel)) in zip(axes, zip("abc", CURVES)):
         _episode_axes(ax, ylabel, f"({letter}) {ylabel}")
     axes[2].legend(fontsize=8, loc="lower right")
-    return _save(fig, Path(out_dir), "comparison")
+    return _save(fig, out_dir, "comparison")
 
 
 # ---------------------------------------------------------------- sweeps
@@ -179,16 +182,16 @@ def is_sweep_dir(path: str | Path) -> bool:
     return (Path(path) / SWEEP_FILE).is_file()
 
 
-def _sweep_groups(sweep_dir: Path) -> dict[str, list[Path]]:
-    """Finished trial folders grouped by their swept values other than the seed."""
-    groups: dict[str, list[Path]] = {}
+def _sweep_groups(sweep_dir: Path) -> dict[str, list[RunCurves]]:
+    """Finished trials, loaded, grouped by their swept values other than the seed."""
+    groups: dict[str, list[RunCurves]] = {}
     for tid, entry in read_sweep_file(sweep_dir).items():
         run_dir = sweep_dir / tid
         if not (run_dir / DONE_FILE).is_file():
             continue
         swept = {k: v for k, v in (entry.get("swept") or {}).items() if k != SEED_KEY}
         label = ", ".join(f"{'λ' if k == LAMBDA_KEY else k}={v}" for k, v in swept.items()) or "all"
-        groups.setdefault(label, []).append(run_dir)
+        groups.setdefault(label, []).append(load_run(run_dir))
     if not groups:
         raise LsacpidError(f"{sweep_dir}: no finished trials to plot")
     return groups
@@ -227,8 +230,7 @@ def plot_sweep(sweep_dir: str | Path, out_dir: str | Path | None = None, smooth:
     """λ-sensitivity figures of a sweep folder into ``out_dir`` (default ``SWEEP_DIR/plots``)."""
     sweep_dir = Path(sweep_dir)
     out = Path(out_dir) if out_dir is not None else sweep_dir / "plots"
-    dirs = _sweep_groups(sweep_dir)
-    groups = {label: [load_run(d) for d in ds] for label, ds in dirs.items()}
+    groups = _sweep_groups(sweep_dir)
     smooth = smooth or default_smooth(max(len(r.episode) for runs in groups.values() for r in runs))
 
     fig = Figure(figsize=(15, 3.8))
@@ -248,13 +250,12 @@ def plot_sweep(sweep_dir: str | Path, out_dir: str | Path | None = None, smooth:
     axes[2].legend(fontsize=8, loc="lower right")
     written = _save(fig, out, "lambda_sensitivity")
 
-    stats = {label: [trial_stats(d) for d in ds] for label, ds in dirs.items()}
+    convergence = [[math.nan if r.convergence is None else r.convergence for r in runs] for runs in groups.values()]
+    laps = [[r.steps_per_lap for r in runs] for runs in groups.values()]
     fig = Figure(figsize=(10, 3.8))
     axes = fig.subplots(1, 2)
-    for ax, (key, title) in zip(
-        axes, (("convergence_episode", "convergence episode"), ("steps_per_lap", "steps per lap"))
-    ):
-        _per_group_points(ax, list(stats), [[s[key] for s in ss] for ss in stats.values()], title)
+    for ax, values, title in zip(axes, (convergence, laps), ("convergence episode", "steps per lap")):
+        _per_group_points(ax, list(groups), values, title)
     written += _save(fig, out, "lambda_convergence")
     return written
 
@@ -266,8 +267,9 @@ def plot_paths(paths: Sequence[str | Path], out_dir: str | Path | None = None, s
     """``lsacpid plot``: per-run figures for each run folder, a comparison when several runs
     are given (into ``out_dir``, default ``plots/``), and the λ figures for each sweep folder.
 
-    Every path is checked before anything is drawn: one that is neither a run folder
-    (``metrics.csv``) nor a sweep folder (``sweep.yaml``) is an error.
+    Every path is checked, and each given run folder's ``metrics.csv`` read (once), before anything
+    is drawn: one that is neither a run folder (``metrics.csv``) nor a sweep folder
+    (``sweep.yaml``) is an error.
     """
     if not paths:
         raise LsacpidError("give at least one run folder or sweep folder")
@@ -284,11 +286,16 @@ def plot_paths(paths: Sequence[str | Path], out_dir: str | Path | None = None, s
         else:
             raise LsacpidError(f"no such folder: {p}")
     out = Path(out_dir) if out_dir is not None else None
+    loaded = [load_run(p) for p in runs]
     written: list[Path] = []
-    for run in runs:
-        written += plot_run(run, out / run.name if out and len(runs) > 1 else out, smooth)
+    for p, run in zip(runs, loaded):
+        if out is None:
+            run_out = p / "plots"
+        else:
+            run_out = out / p.name if len(runs) > 1 else out
+        written += plot_run(run, run_out, smooth)
     if len(runs) > 1:
-        written += plot_comparison(runs, out or Path("plots"), smooth)
+        written += plot_comparison(loaded, out or Path("plots"), smooth)
     for sweep in sweeps:
         written += plot_sweep(sweep, out / sweep.name if out and len(sweeps) > 1 else out, smooth)
     return written

@@ -12,8 +12,10 @@ from typer.testing import CliRunner
 from lsacpid.cli import app
 from lsacpid.errors import LsacpidError
 from lsacpid.metrics import METRICS_COLUMNS
+import lsacpid.plots as plots
+import lsacpid.sweep as sweep_module
 from lsacpid.plots import load_run, plot_paths, run_label
-from lsacpid.sweep import DONE_FILE, SWEEP_FILE
+from lsacpid.sweep import DONE_FILE, SWEEP_FILE, trial_stats
 
 
 def write_run(run_dir, lam, n=120, seed=0, learn_at=40):
@@ -75,8 +77,8 @@ def test_plot_comparison_into_out_dir(tmp_path):
     assert_figures(written, ["reward", "success_rate"], out / "sac")
 
 
-def test_plot_sweep_folder(tmp_path):
-    sweep = tmp_path / "sweep"
+def write_sweep(sweep):
+    """A synthetic finished sweep folder: λ in (0, 1) x 3 seeds."""
     trials = {}
     for lam in (0.0, 1.0):
         for seed in (0, 1, 2):
@@ -86,8 +88,38 @@ def test_plot_sweep_folder(tmp_path):
             trials[tid] = {"overrides": [f"algo.lam={lam:g}", f"seed={seed}"],
                            "swept": {"algo.lam": f"{lam:g}", "seed": str(seed)}}
     (sweep / SWEEP_FILE).write_text(yaml.safe_dump({"trials": trials}))
+    return sweep
+
+
+def test_plot_sweep_folder(tmp_path):
+    sweep = write_sweep(tmp_path / "sweep")
     written = plot_paths([sweep])
     assert_figures(written, ["lambda_sensitivity", "lambda_convergence"], sweep / "plots")
+
+
+def test_each_metrics_file_is_read_once(tmp_path, monkeypatch):
+    runs = [write_run(tmp_path / "lsac", lam=1.0), write_run(tmp_path / "sac", lam=0.0, seed=1)]
+    sweep = write_sweep(tmp_path / "sweep")
+    reads = []
+
+    def counting_read(path):
+        reads.append(path)
+        return read(path)
+
+    read = plots.read_metrics_csv
+    for module in (plots, sweep_module):  # the sweep's own statistics read metrics.csv too
+        monkeypatch.setattr(module, "read_metrics_csv", counting_read)
+    plot_paths([*runs, sweep], out_dir=tmp_path / "figs")
+    assert len(reads) == len(set(reads)) == 2 + 6
+
+
+def test_sweep_statistics_match_the_sweep_tables(tmp_path):
+    # The λ-convergence figure takes its values from the one read of metrics.csv; they are the
+    # ones the sweep's trials.csv holds (sweep.trial_stats).
+    run_dir = write_run(tmp_path / "model", lam=1.0, n=150, learn_at=60)
+    run, stats = load_run(run_dir), trial_stats(run_dir)
+    assert run.convergence == stats["convergence_episode"]
+    assert run.steps_per_lap == stats["steps_per_lap"]
 
 
 def test_bad_input_is_an_error(tmp_path):
