@@ -43,7 +43,7 @@ def run() -> None:
     except click_errors.ClickException as exc:
         typer.echo(f"error: {exc.format_message()}", err=True)
         sys.exit(exc.exit_code)
-    except click_errors.Abort:
+    except typer.Abort:  # end of input at a prompt (Ctrl-C is Typer's exit code 130)
         typer.echo("aborted", err=True)
         sys.exit(130)
     sys.exit(code if isinstance(code, int) else 0)

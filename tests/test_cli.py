@@ -127,3 +127,13 @@ def test_console_script_usage_errors_are_one_line(run_dir, args, message):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().startswith(message) and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_console_script_help_into_a_closed_pipe_is_quiet():
+    """``lsacpid --help | head -1``: the reader goes away early; no traceback (broken pipe)."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run(f"{sys.executable} -c 'from lsacpid.cli import run; run()' --help | head -c 1",
+                          shell=True, capture_output=True, text=True, timeout=120)
+    assert "Traceback" not in proc.stderr, proc.stderr
