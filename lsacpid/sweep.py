@@ -252,9 +252,6 @@ def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
     run_dir = Path(trial.run_dir)
     result = {**_base_result(trial), "lam": math.nan}
     try:
-        import torch
-
-        torch.set_num_threads(1)
         from lsacpid import runner
         from lsacpid.config import compose
 
