@@ -152,12 +152,9 @@ def train(
 ) -> None:
     """Train an LSAC-PID agent (Algorithm 1) into runs/<run.name>/: config.yaml, metrics.csv,
     eval.csv, checkpoints/latest.pt and best.pt."""
-    import torch
-
     from lsacpid import runner
     from lsacpid.config import compose, load_run_config
 
-    torch.set_num_threads(1)
     overrides = list(overrides or [])
     if resume is not None:
         if config_dir is not None:
@@ -206,11 +203,8 @@ def test(
     """Test a trained policy: N seeded trials, per-trial CSV RUN_DIR/test_<path>.csv (an older one
     of another model or trial set is kept as test_<path>.old<N>.csv) and a summary line
     (successes, mean |e_m|, mean steps of the successful laps)."""
-    import torch
-
     from lsacpid import runner
 
-    torch.set_num_threads(1)
     summary, out, cached = runner.test_run(run_dir, path, episodes, seed)
     typer.echo(_summary_line(out.stem.removeprefix("test_"), summary) + f" ({out}{', cached' if cached else ''})")
 
@@ -226,11 +220,8 @@ def cross_validate(
 ) -> None:
     """Test every model on every path (cached per run as test_<path>.csv) and write the model x
     path success-rate matrix as CSV and as markdown (the paper's Tables 2 and 3)."""
-    import torch
-
     from lsacpid import runner
 
-    torch.set_num_threads(1)
     path_list = [p.strip() for p in paths.split(",") if p.strip()]
     if not path_list:
         raise LsacpidError("--paths is empty")
@@ -276,13 +267,10 @@ def baseline(
     import shlex
     import sys
 
-    import torch
-
     from lsacpid import baseline as bl
     from lsacpid.config import compose, env_config
     from lsacpid.env import LineFollowEnv
 
-    torch.set_num_threads(1)
     path_list = [p.strip() for p in paths.split(",") if p.strip()]
     if not path_list:
         raise LsacpidError("PATHS is empty")

@@ -25,6 +25,11 @@ before a ``kill -9``, are dropped and re-created identically) and training conti
 
 A run folder is never overwritten: training into an existing non-empty folder without
 ``resume`` is a ``ConfigError``.
+
+Torch threads. ``train`` (``lsacpid train``, each sweep trial) and ``test_run`` (``lsacpid
+test``, ``cross-validate``) are where a process starts torch work, so they set its thread
+count: the run's ``run.torch_threads`` (``test_run``: the tested run's). The agent they build
+sets the same value again (``LSACConfig.torch_threads``, copied by ``config.agent_config``).
 """
 
 from __future__ import annotations

@@ -145,3 +145,20 @@ def test_resume_rejects_a_corrupt_or_foreign_latest_checkpoint(run4, tmp_path):
     shutil.copyfile(run4 / "checkpoints" / "best.pt", latest)  # an agent's, not a run's
     with pytest.raises(CheckpointError, match="not an lsacpid run checkpoint"):
         runner.train(config.load_run_config(broken), broken, resume=True, progress=False)
+
+
+def test_train_and_test_use_the_runs_torch_threads(tmp_path):
+    """run.torch_threads is the process's thread count while a run trains, and while it is
+    tested (the tested run's stored value, whatever the process had before)."""
+    import torch
+
+    before = torch.get_num_threads()
+    try:
+        run_dir = tmp_path / "two_threads"
+        runner.train(tiny("run.episodes=1", "run.torch_threads=2"), run_dir, progress=False)
+        assert torch.get_num_threads() == 2
+        torch.set_num_threads(1)
+        runner.test_run(run_dir, None, episodes=1)
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
