@@ -245,9 +245,9 @@ def _base_result(trial: Trial) -> dict[str, Any]:
 def run_trial(trial: Trial, resume: bool = False) -> dict[str, Any]:
     """Train one trial and leave a marker: ``DONE.json`` on success, ``ERROR.txt`` on failure.
 
-    Runs in a worker (process pool or Ray task): one torch thread (the workers are the
-    parallelism), no progress bar. Never
-    raises for a failing run; the failure is returned as ``status='failed'`` with the message.
+    Runs in a worker (process pool or Ray task) with the trial's ``run.torch_threads`` torch
+    threads (default 1: the workers are the parallelism) and no progress bar. Never raises for
+    a failing run; the failure is returned as ``status='failed'`` with the message.
     """
     run_dir = Path(trial.run_dir)
     result = {**_base_result(trial), "lam": math.nan}
