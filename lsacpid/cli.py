@@ -93,8 +93,10 @@ def sweep_lambda(
     backend: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
     address: Annotated[Optional[str], typer.Option(help="Ray address (auto, host:port, ray://...); local or none starts one.")] = None,
 ) -> None:
-    """Train configs x seeds (one run folder per trial), skip finished trials on a rerun, and
-    write trials.csv and aggregate.csv (mean and 95 % CI per swept value)."""
+    """Train configs x seeds; aggregate convergence, success rate and steps per lap.
+
+    One run folder per trial; a rerun skips finished trials; writes trials.csv and
+    aggregate.csv (mean and 95 % CI per swept value)."""
     from rich.console import Console
 
     from lsacpid.sweep import AGGREGATE_CSV, SweepProgress, default_sweep_name, run_sweep
@@ -128,7 +130,9 @@ def plot(
     out: Annotated[Optional[Path], typer.Option(help="Output folder (default: RUN_DIR/plots, SWEEP/plots, or plots/ for a comparison).")] = None,
     smooth: Annotated[Optional[int], typer.Option(help="Moving-average window in episodes (default: 1/20 of the run).")] = None,
 ) -> None:
-    """Reward, tracking-error and success-rate figures (PNG and PDF); an LSAC-vs-SAC comparison
+    """Plot training curves, an LSAC-vs-SAC comparison, or a sweep's λ-sensitivity.
+
+    Reward, tracking-error and success-rate figures (PNG and PDF) per run; a comparison figure
     for several runs; the λ-sensitivity figures for a sweep folder."""
     from lsacpid.plots import plot_paths
 
@@ -150,8 +154,9 @@ def train(
     resume: Annotated[Optional[Path], typer.Option(help="Continue this run folder from its latest checkpoint (overrides: only run.episodes / run.env_steps).")] = None,
     progress: Annotated[bool, typer.Option(help="Progress bar on stderr.")] = True,
 ) -> None:
-    """Train an LSAC-PID agent (Algorithm 1) into runs/<run.name>/: config.yaml, metrics.csv,
-    eval.csv, checkpoints/latest.pt and best.pt."""
+    """Train an LSAC-PID agent (Algorithm 1) into runs/<run.name>/.
+
+    Writes config.yaml, metrics.csv, eval.csv, checkpoints/latest.pt and best.pt."""
     from lsacpid import runner
     from lsacpid.config import compose, load_run_config
 
@@ -200,9 +205,11 @@ def test(
     episodes: Annotated[int, typer.Option(help="Seeded trials of the deterministic policy.")] = 20,
     seed: Annotated[int, typer.Option(help="Seed of the trials' start perturbations and noise.")] = 0,
 ) -> None:
-    """Test a trained policy: N seeded trials, per-trial CSV RUN_DIR/test_<path>.csv (an older one
-    of another model or trial set is kept as test_<path>.old<N>.csv) and a summary line
-    (successes, mean |e_m|, mean steps of the successful laps)."""
+    """Test a trained policy on a path: N seeded trials and a summary line.
+
+    Per-trial CSV RUN_DIR/test_<path>.csv (an older one of another model or trial set is kept
+    as test_<path>.old<N>.csv); the summary gives successes, mean |e_m| and the mean steps of
+    the successful laps."""
     from lsacpid import runner
 
     summary, out, cached = runner.test_run(run_dir, path, episodes, seed)
@@ -218,8 +225,10 @@ def cross_validate(
     seed: Annotated[int, typer.Option(help="Seed of the trials.")] = 0,
     out: Annotated[Path, typer.Option(help="Output stem: writes OUT.csv and OUT.md.")] = Path("runs/cross_validation"),
 ) -> None:
-    """Test every model on every path (cached per run as test_<path>.csv) and write the model x
-    path success-rate matrix as CSV and as markdown (the paper's Tables 2 and 3)."""
+    """Test every model on every path: the success-rate matrix of the paper's Tables 2-3.
+
+    Tests are cached per run as test_<path>.csv; the model x path matrix is written as CSV and
+    as markdown."""
     from lsacpid import runner
 
     path_list = [p.strip() for p in paths.split(",") if p.strip()]
@@ -262,8 +271,10 @@ def baseline(
     report: Annotated[Optional[Path], typer.Option(help="Write a markdown results page to this file.")] = None,
     force: Annotated[bool, typer.Option(help="Replace existing --save / --report files.")] = False,
 ) -> None:
-    """Fixed-gain baseline: the same PID with constant gains (given, loaded or searched) on each
-    path; prints successes out of --episodes, mean |e_m| and steps per lap."""
+    """Run the fixed-gain PID baseline (gains given, loaded or searched) on paths.
+
+    The same controller with constant gains; prints successes out of --episodes, mean |e_m|
+    and steps per lap for each path."""
     import shlex
     import sys
 
