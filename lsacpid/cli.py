@@ -95,8 +95,8 @@ def sweep_lambda(
 ) -> None:
     """Train configs x seeds; aggregate convergence, success rate and steps per lap.
 
-    One run folder per trial; a rerun skips finished trials; writes trials.csv and
-    aggregate.csv (mean and 95 % CI per swept value)."""
+    One run folder per trial; a rerun skips finished trials; writes
+    trials.csv and aggregate.csv (mean and 95 % CI per swept value)."""
     from rich.console import Console
 
     from lsacpid.sweep import AGGREGATE_CSV, SweepProgress, default_sweep_name, run_sweep
@@ -132,8 +132,9 @@ def plot(
 ) -> None:
     """Plot training curves, an LSAC-vs-SAC comparison, or a sweep's λ-sensitivity.
 
-    Reward, tracking-error and success-rate figures (PNG and PDF) per run; a comparison figure
-    for several runs; the λ-sensitivity figures for a sweep folder."""
+    Reward, tracking-error and success-rate figures (PNG and PDF) per run;
+    a comparison figure for several runs; the λ-sensitivity figures for a
+    sweep folder."""
     from lsacpid.plots import plot_paths
 
     for path in plot_paths(paths, out, smooth):
@@ -207,9 +208,9 @@ def test(
 ) -> None:
     """Test a trained policy on a path: N seeded trials and a summary line.
 
-    Per-trial CSV RUN_DIR/test_<path>.csv (an older one of another model or trial set is kept
-    as test_<path>.old<N>.csv); the summary gives successes, mean |e_m| and the mean steps of
-    the successful laps."""
+    Per-trial CSV RUN_DIR/test_<path>.csv (an older one of another model or
+    trial set is kept as test_<path>.old<N>.csv); the summary gives
+    successes, mean |e_m| and the mean steps of the successful laps."""
     from lsacpid import runner
 
     summary, out, cached = runner.test_run(run_dir, path, episodes, seed)
@@ -227,8 +228,8 @@ def cross_validate(
 ) -> None:
     """Test every model on every path: the success-rate matrix of the paper's Tables 2-3.
 
-    Tests are cached per run as test_<path>.csv; the model x path matrix is written as CSV and
-    as markdown."""
+    Tests are cached per run as test_<path>.csv; the model x path matrix is
+    written as CSV and as markdown."""
     from lsacpid import runner
 
     path_list = [p.strip() for p in paths.split(",") if p.strip()]
@@ -273,8 +274,8 @@ def baseline(
 ) -> None:
     """Run the fixed-gain PID baseline (gains given, loaded or searched) on paths.
 
-    The same controller with constant gains; prints successes out of --episodes, mean |e_m|
-    and steps per lap for each path."""
+    The same controller with constant gains; prints successes out of
+    --episodes, mean |e_m| and steps per lap for each path."""
     import shlex
     import sys
 
