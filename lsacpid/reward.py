@@ -40,10 +40,12 @@ class RewardConfig:
     def __post_init__(self) -> None:
         if len(self.beta) != 3 or min(self.beta) < 0:
             raise ConfigError(f"reward.beta must be 3 non-negative weights, got {list(self.beta)}")
-        if len(self.zeta) != 3:
-            raise ConfigError(f"reward.zeta must be 3 weights (r, s, v), got {list(self.zeta)}")
+        if len(self.zeta) != 3 or min(self.zeta) < 0:
+            raise ConfigError(f"reward.zeta must be 3 non-negative weights (r, s, v), got {list(self.zeta)}")
         if not 0.0 < self.gamma <= 1.0:
             raise ConfigError(f"reward.gamma must be in (0, 1], got {self.gamma}")
+        if self.p < 0:  # a negative p would reward failure and punish success
+            raise ConfigError(f"reward.p must be >= 0, got {self.p}")
 
 
 def step_reward(e0: float, e1: float, e2: float, beta: list[float]) -> float:

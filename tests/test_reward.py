@@ -94,6 +94,10 @@ def test_bad_reward_config():
         RewardConfig(gamma=0.0)
     with pytest.raises(ConfigError, match="beta"):
         RewardConfig(beta=[0.5, 0.5])
+    with pytest.raises(ConfigError, match="zeta"):
+        RewardConfig(zeta=[0.5, -0.3, 0.2])
+    with pytest.raises(ConfigError, match=r"reward\.p must be >= 0"):
+        RewardConfig(p=-1.0)
 
 
 def test_wrapper_shapes_any_env():
