@@ -117,7 +117,7 @@ def sweep_lambda(
     console.print(
         f"{sweep_dir}: {done}/{len(report.results)} trials done ({len(report.skipped)} skipped, "
         f"{len(report.failed)} failed); aggregate: {sweep_dir / AGGREGATE_CSV}",
-        highlight=False, markup=False,
+        highlight=False, markup=False, soft_wrap=True,  # one line even when piped (80 columns)
     )
     if report.failed:
         raise typer.Exit(code=1)

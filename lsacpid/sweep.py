@@ -627,5 +627,5 @@ class SweepProgress:
         else:
             self._failed += 1
             line = f"[red]failed[/] {escape(r['trial_id'])}: {escape(r['error'])}"
-        self._progress.console.print(line, highlight=False, markup=True)
+        self._progress.console.print(line, highlight=False, markup=True, soft_wrap=True)
         self._progress.update(self._task, advance=1, failed=self._failed)
