@@ -58,15 +58,22 @@ def _check_png_out(out: Path) -> None:
 
 
 def user_errors(fn: F) -> F:
-    """Turn an ``LsacpidError`` (and a missing file) into one line on stderr and exit code 2."""
+    """Turn an ``LsacpidError``, and a file or folder that cannot be read or written (missing,
+    a folder where a file is expected, no permission, disk full), into one line on stderr and
+    exit code 2. A closed stdout (``| head``) is left to Typer, which exits quietly."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         try:
             return fn(*args, **kwargs)
-        except (LsacpidError, FileNotFoundError) as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(code=2) from None
+        except LsacpidError as exc:
+            message = str(exc)
+        except OSError as exc:
+            if isinstance(exc, BrokenPipeError):
+                raise
+            message = f"{exc.filename}: {exc.strerror}" if exc.filename and exc.strerror else str(exc)
+        typer.echo(f"error: {message}", err=True)
+        raise typer.Exit(code=2)
 
     return wrapper  # type: ignore[return-value]
 

@@ -33,7 +33,10 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", newline: str | None = 
     """Open a temporary file beside ``path`` (with the permissions a plain ``open`` would give;
     mkstemp makes it private); on a clean exit fsync it and move it over ``path``."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:  # name the file being written, not the temporary one
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)
         with os.fdopen(fd, mode, newline=newline) as f:

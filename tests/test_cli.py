@@ -137,3 +137,32 @@ def test_console_script_help_into_a_closed_pipe_is_quiet():
     proc = subprocess.run(f"{sys.executable} -c 'from lsacpid.cli import run; run()' --help | head -c 1",
                           shell=True, capture_output=True, text=True, timeout=120)
     assert "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_unusable_files_and_folders_are_one_line_errors(run_dir, tmp_path):
+    """A file where a folder is expected, a folder where a file is expected, and a folder that
+    cannot be written (the temporary file of an atomic write named as its target): one
+    ``error:`` line naming the path, exit code 2, the run folder untouched."""
+    from lsacpid.fileio import atomic_write_text
+
+    a_file = tmp_path / "a_file"
+    a_file.write_text("not a folder")
+    broken = tmp_path / "metrics_is_a_folder"
+    shutil.copytree(run_dir, broken)
+    (broken / "metrics.csv").unlink()
+    (broken / "metrics.csv").mkdir()
+    before = snapshot(run_dir)
+    cases = {
+        "out_dir is a file": (["train", *TINY, f"run.out_dir={a_file}", "--no-progress"], "a_file/short_path_lsac_s0: Not a directory"),
+        "plot --out is a file": (["plot", run_dir, "--out", a_file], f"{a_file}: File exists"),
+        "metrics.csv is a folder": (["train", "--resume", broken, "run.episodes=3", "--no-progress"], "Is a directory"),
+    }
+    for name, (args, needle) in cases.items():
+        result = invoke(*args)
+        lines = result.stderr.strip().splitlines()
+        assert result.exit_code == 2, (name, result.output)
+        assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
+    assert snapshot(run_dir) == before
+    with pytest.raises(FileNotFoundError) as info:
+        atomic_write_text(tmp_path / "no_folder" / "config.yaml", "x")
+    assert info.value.filename == str(tmp_path / "no_folder" / "config.yaml")
