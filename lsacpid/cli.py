@@ -211,7 +211,7 @@ def test(
     run_dir: Annotated[Path, typer.Argument(help="A run folder written by `lsacpid train`.")],
     path: Annotated[Optional[str], typer.Option(help="Path name (configs/paths/) or YAML file; default: the training path.")] = None,
     episodes: Annotated[int, typer.Option(help="Seeded trials of the deterministic policy.")] = 20,
-    seed: Annotated[int, typer.Option(help="Seed of the trials' start perturbations and noise.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the trials' start perturbations and noise.")] = 0,
 ) -> None:
     """Test a trained policy on a path: N seeded trials and a summary line.
 
@@ -230,7 +230,7 @@ def cross_validate(
     run_dirs: Annotated[list[Path], typer.Argument(help="Run folders (Model 1, 2, ...).")],
     paths: Annotated[str, typer.Option(help="Comma-separated path names or YAML files.")] = "path1,path2,path3",
     episodes: Annotated[int, typer.Option(help="Trials per model and path.")] = 20,
-    seed: Annotated[int, typer.Option(help="Seed of the trials.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the trials.")] = 0,
     out: Annotated[Path, typer.Option(help="Output stem: writes OUT.csv and OUT.md.")] = Path("runs/cross_validation"),
 ) -> None:
     """Test every model on every path: the success-rate matrix of the paper's Tables 2-3.
@@ -274,7 +274,7 @@ def baseline(
     search: Annotated[int, typer.Option(help="Search this many candidate gain sets first (0: no search).")] = 0,
     search_episodes: Annotated[int, typer.Option(help="Search trials per candidate (stops at its first failure).")] = 3,
     episodes: Annotated[int, typer.Option(help="Test trials (the runner's test seeds).")] = 20,
-    seed: Annotated[int, typer.Option(help="Seed of the search and of the trials.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the search and of the trials.")] = 0,
     save: Annotated[Optional[Path], typer.Option(help="Write the gains used per path to this YAML file.")] = None,
     report: Annotated[Optional[Path], typer.Option(help="Write a markdown results page to this file.")] = None,
     force: Annotated[bool, typer.Option(help="Replace existing --save / --report files.")] = False,

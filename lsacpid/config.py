@@ -156,6 +156,8 @@ def validate(raw: DictConfig | dict) -> Config:
     except OmegaConfBaseException as exc:
         raise ConfigError(_omegaconf_message(exc)) from None
     assert isinstance(cfg, Config)
+    if not 0 <= cfg.seed < 2**64:  # the range numpy's and torch's generators take
+        raise ConfigError(f"seed must be in [0, 2^64), got {cfg.seed}")
     if cfg.algo.lam < 0:
         raise ConfigError(f"algo.lam must be >= 0, got {cfg.algo.lam}")
     if Path(cfg.path).suffix in (".yaml", ".yml"):  # a file: stored absolute in the run folder

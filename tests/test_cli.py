@@ -79,6 +79,7 @@ def test_bad_input_exits_2_with_one_line_and_leaves_runs_untouched(run_dir, tmp_
         "out-of-range value": (["train", "algo.lr=-1", out], "algo.lr"),
         "unknown algo option": (["train", "algo=nope", out], "unknown algo option 'nope'"),
         "bad override syntax": (["train", "seed==", out], "bad override"),
+        "negative seed": (["train", *TINY, "seed=-1", out, "run.name=negative_seed"], "seed must be in [0, 2^64)"),
         "unknown path name": (["train", "path=nowhere", out], "unknown path 'nowhere'"),
         "open-loop path file": (["train", f"path={open_loop}", out], "does not close"),
         "missing config dir": (["train", "--config-dir", tmp_path / "nope"], "no such folder"),
@@ -114,6 +115,7 @@ def test_resume_through_the_cli_raises_the_budget(run_dir, tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["test", "RUN", "--episodes", "abc"], "error: Invalid value for '--episodes'"),
+    (["test", "RUN", "--seed", "-1"], "error: Invalid value for '--seed'"),
     (["train", "--no-such-option"], "error: No such option: --no-such-option"),
     (["no-such-command"], "error: No such command 'no-such-command'."),
 ])
