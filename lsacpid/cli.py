@@ -238,10 +238,13 @@ def cross_validate(
     Tests are cached per run as test_<path>.csv; the model x path matrix is
     written as CSV and as markdown."""
     from lsacpid import runner
+    from lsacpid.track import load_path
 
     path_list = [p.strip() for p in paths.split(",") if p.strip()]
     if not path_list:
         raise LsacpidError("--paths is empty")
+    for p in path_list:  # every path and run folder is checked before anything is tested
+        load_path(p)
     labels = [runner.model_label(d, i + 1) for i, d in enumerate(run_dirs)]
     results, rows = [], []
     for label, run_dir in zip(labels, run_dirs):

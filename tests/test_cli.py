@@ -168,3 +168,15 @@ def test_unusable_files_and_folders_are_one_line_errors(run_dir, tmp_path):
     with pytest.raises(FileNotFoundError) as info:
         atomic_write_text(tmp_path / "no_folder" / "config.yaml", "x")
     assert info.value.filename == str(tmp_path / "no_folder" / "config.yaml")
+
+
+def test_cross_validate_checks_every_path_before_testing(run_dir, tmp_path):
+    """An unknown path anywhere in --paths fails before any model is tested: no test CSV is
+    written into the run folders, no table."""
+    copy = tmp_path / "model"
+    shutil.copytree(run_dir, copy)
+    before = snapshot(copy)
+    result = invoke("cross-validate", copy, "--paths", f"{FIXTURE},nowhere", "--episodes", "1",
+                    "--out", tmp_path / "xv")
+    assert result.exit_code == 2 and "unknown path 'nowhere'" in result.stderr, result.output
+    assert snapshot(copy) == before and not (tmp_path / "xv.csv").exists()
