@@ -224,6 +224,23 @@ def test(
     typer.echo(_summary_line(out.stem.removeprefix("test_"), summary) + f" ({out}{', cached' if cached else ''})")
 
 
+XV_COLUMNS = ("model", "run_dir", "path", "trials", "successes", "success_rate", "mean_abs_em", "mean_steps")
+
+
+def _cross_validation_files(out: Path) -> tuple[Path, Path]:
+    """``OUT.csv`` and ``OUT.md``: ``--out`` must name a file, and an existing one is replaced
+    only if cross-validate wrote it (``--out runs/model1/metrics`` replaces no run's file)."""
+    if out.name in ("", ".", ".."):
+        raise LsacpidError(f"--out: expected a file stem such as runs/cross_validation, got '{out}'")
+    files = out.with_suffix(".csv"), out.with_suffix(".md")
+    for f, head in zip(files, (",".join(XV_COLUMNS), "| Model |")):
+        if f.exists():
+            with open(f, errors="replace") as fh:
+                if not fh.readline().startswith(head):
+                    raise LsacpidError(f"--out: {f} exists and is not a cross-validation table; choose another --out")
+    return files
+
+
 @app.command("cross-validate")
 @user_errors
 def cross_validate(
@@ -243,9 +260,10 @@ def cross_validate(
     path_list = [p.strip() for p in paths.split(",") if p.strip()]
     if not path_list:
         raise LsacpidError("--paths is empty")
-    for p in path_list:  # every path and run folder is checked before anything is tested
+    for p in path_list:  # every path, run folder and output is checked before anything is tested
         load_path(p)
     labels = [runner.model_label(d, i + 1) for i, d in enumerate(run_dirs)]
+    csv_path, md_path = _cross_validation_files(out)
     results, rows = [], []
     for label, run_dir in zip(labels, run_dirs):
         row = []
@@ -256,9 +274,7 @@ def cross_validate(
             rows.append({"model": label, "run_dir": str(run_dir), "path": Path(p).stem, **summary})
         results.append(row)
     out.parent.mkdir(parents=True, exist_ok=True)
-    csv_path, md_path = out.with_suffix(".csv"), out.with_suffix(".md")
-    runner.write_csv(csv_path, ("model", "run_dir", "path", "trials", "successes", "success_rate",
-                                "mean_abs_em", "mean_steps"), rows)
+    runner.write_csv(csv_path, XV_COLUMNS, rows)
     md_path.write_text(runner.cross_validation_tables(labels, path_list, results))
     typer.echo(md_path.read_text() + f"\nwritten: {csv_path}, {md_path}")
 

@@ -180,3 +180,21 @@ def test_cross_validate_checks_every_path_before_testing(run_dir, tmp_path):
                     "--out", tmp_path / "xv")
     assert result.exit_code == 2 and "unknown path 'nowhere'" in result.stderr, result.output
     assert snapshot(copy) == before and not (tmp_path / "xv.csv").exists()
+
+
+def test_cross_validate_out_must_name_a_file_and_replaces_only_its_own_tables(run_dir, tmp_path):
+    """--out '.' is an error before any test; --out RUN/metrics would have replaced the run's
+    metrics.csv: only an earlier cross-validation table is replaced (a rerun)."""
+    copy = tmp_path / "model"
+    shutil.copytree(run_dir, copy)
+    shutil.copyfile(copy / "metrics.csv", tmp_path / "kept.md")
+    before = snapshot(copy)
+    for out, needle in [(".", "expected a file stem"), (copy / "metrics", "not a cross-validation table"),
+                        (tmp_path / "kept", "not a cross-validation table")]:
+        result = invoke("cross-validate", copy, "--paths", FIXTURE, "--episodes", "1", "--out", out)
+        lines = result.stderr.strip().splitlines()
+        assert result.exit_code == 2 and len(lines) == 1 and needle in lines[0], (out, result.output)
+    assert snapshot(copy) == before and (tmp_path / "kept.md").read_bytes() == (copy / "metrics.csv").read_bytes()
+    for _ in range(2):  # writes its tables, then replaces them
+        result = invoke("cross-validate", copy, "--paths", FIXTURE, "--episodes", "1", "--out", tmp_path / "xv")
+        assert result.exit_code == 0, result.output
