@@ -28,6 +28,7 @@ Layout of the composed config (``configs/config.yaml`` holds the defaults list):
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -156,6 +157,7 @@ def validate(raw: DictConfig | dict) -> Config:
     except OmegaConfBaseException as exc:
         raise ConfigError(_omegaconf_message(exc)) from None
     assert isinstance(cfg, Config)
+    _check_finite(cfg)
     if not 0 <= cfg.seed < 2**64:  # the range numpy's and torch's generators take
         raise ConfigError(f"seed must be in [0, 2^64), got {cfg.seed}")
     if cfg.algo.lam < 0:
@@ -171,6 +173,17 @@ def validate(raw: DictConfig | dict) -> Config:
     if not cfg.run.name:
         cfg.run.name = default_run_name(cfg)
     return cfg
+
+
+def _check_finite(node: Any, prefix: str = "") -> None:
+    """``ConfigError`` for the first NaN or infinite number in the config (no key takes one;
+    the modules' range checks let NaN through, as every comparison with it is false)."""
+    for f in dataclasses.fields(node):
+        key, value = f"{prefix}{f.name}", getattr(node, f.name)
+        if dataclasses.is_dataclass(value):
+            _check_finite(value, f"{key}.")
+        elif any(isinstance(v, float) and not math.isfinite(v) for v in (value if isinstance(value, list) else [value])):
+            raise ConfigError(f"{key} must be finite, got {value}")
 
 
 def default_run_name(cfg: Config) -> str:

@@ -87,6 +87,10 @@ def test_yaml_round_trip(tmp_path):
         (["seed=="], "seed=="),
         (["algo.lam=0,1"], "algo.lam"),
         (["reward.lam=2"], "reward.lam"),  # λ lives in algo only
+        (["env.start_lateral=nan"], "env.start_lateral must be finite"),  # NaN passes `< 0` checks
+        (["algo.lam=nan"], "algo.lam must be finite"),
+        (["reward.beta=[0.7,nan,0.1]"], "reward.beta must be finite"),
+        (["sim.gravity=inf"], "sim.gravity must be finite"),
     ],
 )
 def test_bad_input_is_one_line_naming_the_key(overrides, needle):
