@@ -29,6 +29,7 @@ import yaml
 from lsacpid.control import GAIN_NAMES, ControlConfig, action_from_gains, gains_from_action
 from lsacpid.env import LineFollowEnv
 from lsacpid.errors import ConfigError
+from lsacpid.fileio import read_text
 from lsacpid.runner import episode_seed, evaluate, run_episode, summarize
 
 #: Hand-tuned gains that lap path 1 from the camera (main loop P + a little I, no curvature loop).
@@ -184,7 +185,7 @@ def load_gains(file: str | Path, path: str, cfg: ControlConfig) -> np.ndarray:
     if not f.is_file():
         raise ConfigError(f"gains file not found: {f}")
     try:
-        data = yaml.safe_load(f.read_text())
+        data = yaml.safe_load(read_text(f))
     except yaml.YAMLError as exc:
         raise ConfigError(f"{f}: not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(data, dict) or path not in data:

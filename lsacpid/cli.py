@@ -391,10 +391,11 @@ def _camera_from_yaml(path: Path):
     import yaml
 
     from lsacpid.errors import ConfigError
+    from lsacpid.fileio import read_text
     from lsacpid.sim.camera import CameraConfig
 
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(read_text(path))
     except OSError as exc:
         raise LsacpidError(f"--camera: cannot read {path}: {exc.strerror}") from None
     except yaml.YAMLError as exc:

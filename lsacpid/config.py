@@ -28,6 +28,7 @@ Layout of the composed config (``configs/config.yaml`` holds the defaults list):
 from __future__ import annotations
 
 import dataclasses
+import io
 import math
 import re
 from dataclasses import dataclass, field
@@ -46,6 +47,7 @@ from lsacpid.agent.lsac import LSACConfig
 from lsacpid.control import ControlConfig
 from lsacpid.env import EnvConfig, EpisodeConfig
 from lsacpid.errors import ConfigError
+from lsacpid.fileio import read_text
 from lsacpid.perception import PerceptionConfig
 from lsacpid.resources import CONFIGS_DIR
 from lsacpid.reward import RewardConfig
@@ -140,6 +142,9 @@ def compose(overrides: list[str] | tuple[str, ...] = (), config_dir: str | None 
             raw = hydra_compose(config_name="config", overrides=overrides)
     except yaml.YAMLError as exc:
         raise ConfigError(_yaml_message(exc)) from None
+    except UnicodeDecodeError as exc:  # Hydra does not say which file
+        where = f" (in --config-dir {config_dir}?)" if config_dir is not None else ""
+        raise ConfigError(f"a config file is not a text file{where}: {exc.reason} at byte {exc.start}") from None
     except HydraException as exc:
         raise ConfigError(hydra_message(exc)) from None
     except OmegaConfBaseException as exc:
@@ -205,7 +210,7 @@ def load_run_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] 
     if not path.is_file():
         raise ConfigError(f"{run_dir} is not a run folder (no config.yaml)")
     try:
-        raw = OmegaConf.load(path)
+        raw = OmegaConf.load(io.StringIO(read_text(path)))
         if overrides:
             raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(list(overrides)))
     except yaml.YAMLError as exc:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import math
 import os
 import tempfile
@@ -17,6 +18,8 @@ from pathlib import Path
 from typing import IO
 
 import numpy as np
+
+from lsacpid.errors import LsacpidError
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -52,6 +55,21 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Replace ``path``'s content with ``text`` atomically."""
     with atomic_open(path) as f:
         f.write(text)
+
+
+def read_text(path: str | os.PathLike, newline: str | None = None) -> str:
+    """The text of ``path``; ``LsacpidError`` naming the file if it is not text (a binary or
+    damaged file would otherwise be a ``UnicodeDecodeError`` from whichever reader met it)."""
+    try:
+        with open(path, newline=newline) as f:
+            return f.read()
+    except UnicodeDecodeError as exc:
+        raise LsacpidError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
+
+
+def csv_reader(path: str | os.PathLike) -> csv.DictReader:
+    """A ``csv.DictReader`` over the text of ``path`` (read at once, as :func:`read_text`)."""
+    return csv.DictReader(io.StringIO(read_text(path, newline=""), newline=""))
 
 
 def csv_cells(row: dict) -> dict:

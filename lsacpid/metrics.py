@@ -13,7 +13,6 @@ Conventions:
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 from typing import NamedTuple
@@ -21,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from lsacpid.errors import LsacpidError
+from lsacpid.fileio import csv_reader
 
 #: Column names of ``metrics.csv`` (one row per training episode), in order. The runner may
 #: append more columns after these.
@@ -229,12 +229,11 @@ def read_metrics_csv(path: str | Path) -> dict[str, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise LsacpidError(f"no metrics file: {path}")
-    with path.open(newline="") as fh:
-        reader = csv.DictReader(fh)
-        if reader.fieldnames is None:
-            raise LsacpidError(f"empty metrics file: {path}")
-        rows = list(reader)
-        names = list(reader.fieldnames)
+    reader = csv_reader(path)
+    if reader.fieldnames is None:
+        raise LsacpidError(f"empty metrics file: {path}")
+    rows = list(reader)
+    names = list(reader.fieldnames)
     missing = [c for c in ("episode", "success") if c not in names]
     if missing:
         raise LsacpidError(f"{path}: missing column(s) {', '.join(missing)}")

@@ -39,7 +39,6 @@ import dataclasses
 import itertools
 import math
 import time
-from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -49,8 +48,8 @@ import torch
 from lsacpid.agent.lsac import LSAC, read_checkpoint
 from lsacpid.config import Config, agent_config, env_config, load_run_config, to_yaml, validate
 from lsacpid.env import LineFollowEnv
-from lsacpid.errors import CheckpointError, ConfigError
-from lsacpid.fileio import atomic_open, atomic_write_text, csv_cells, flush_to_disk, write_csv
+from lsacpid.errors import CheckpointError, ConfigError, LsacpidError
+from lsacpid.fileio import atomic_open, atomic_write_text, csv_cells, csv_reader, flush_to_disk, write_csv
 from lsacpid.metrics import METRICS_COLUMNS, convergence_episode, final_success_rate
 
 RUN_FORMAT = "lsacpid-run-1"
@@ -151,12 +150,14 @@ def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: b
         successes = [bool(x) for x in state["successes"]]
         best = None if state["best"] is None else tuple(state["best"])
 
-    # nothing on disk changes before the config and checkpoint have been read and checked
-    run_dir.mkdir(parents=True, exist_ok=True)
+    # nothing on disk changes before the config, checkpoint and CSV files have been read and checked
     metrics_csv, eval_csv = run_dir / "metrics.csv", run_dir / "eval.csv"
+    kept = [(metrics_csv, METRICS_COLUMNS, _rows_upto(metrics_csv, episode)),
+            (eval_csv, EVAL_COLUMNS, _rows_upto(eval_csv, episode))]
+    run_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(run_dir / "config.yaml", to_yaml(cfg))  # on resume: the raised budget
-    _truncate_csv(metrics_csv, METRICS_COLUMNS, episode)
-    _truncate_csv(eval_csv, EVAL_COLUMNS, episode)
+    for path, columns, rows in kept:  # cut back to the checkpoint's episode
+        write_csv(path, columns, rows)
 
     rc = cfg.run
     t0 = time.perf_counter()
@@ -325,14 +326,12 @@ def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20,
 def _read_test_csv(path: Path) -> list[dict] | None:
     if not path.exists():
         return None
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
     try:
         return [{**r, "success": int(r["success"]), "steps": int(r["steps"]),
                  "mean_abs_em": float(r["mean_abs_em"]), "return_raw": float(r["return_raw"])}
-                for r in rows]
-    except (KeyError, TypeError, ValueError):
-        return []  # not ours to reuse; replaced only with force
+                for r in csv_reader(path)]
+    except (LsacpidError, KeyError, TypeError, ValueError):
+        return []  # not ours to reuse: kept as test_<path>.old<N>.csv
 
 
 def model_label(run_dir: Path, index: int) -> str:
@@ -362,24 +361,19 @@ def cross_validation_tables(labels: list[str], paths: list[str], results: list[l
 
 
 # ---------------------------------------------------------------------------- files
-def _truncate_csv(path: Path, columns: Iterable[str], episode: int) -> None:
-    """Rewrite ``path`` (atomically) with its header and the rows of episodes <= ``episode``;
-    a partial last line (a write cut by a kill) is dropped."""
-    columns = list(columns)
+def _rows_upto(path: Path, episode: int) -> list[dict]:
+    """The rows of ``path`` for episodes <= ``episode`` (none if it is missing or ``episode`` is
+    0); a partial last line (a write cut by a kill) is dropped."""
     rows: list[dict] = []
     if path.exists() and episode > 0:
-        with open(path, newline="") as f:
-            for r in csv.DictReader(f):
-                try:
-                    ok = int(r["episode"]) <= episode and None not in r.values()
-                except (TypeError, ValueError):
-                    ok = False
-                if ok:
-                    rows.append(r)
-    with atomic_open(path, newline="") as f:
-        w = csv.DictWriter(f, columns)
-        w.writeheader()
-        w.writerows(rows)
+        for r in csv_reader(path):
+            try:
+                ok = int(r["episode"]) <= episode and None not in r.values()
+            except (TypeError, ValueError):
+                ok = False
+            if ok:
+                rows.append(r)
+    return rows
 
 
 # ---------------------------------------------------------------------------- progress

@@ -47,7 +47,7 @@ import numpy as np
 import yaml
 
 from lsacpid.errors import ConfigError, LsacpidError
-from lsacpid.fileio import atomic_write_text, write_csv
+from lsacpid.fileio import atomic_write_text, read_text, write_csv
 from lsacpid.metrics import (
     SUCCESS_WINDOW,
     convergence_episode,
@@ -227,8 +227,8 @@ def _as_float(value: Any) -> float:
 def resolved_lambda(run_dir: str | Path) -> float:
     """λ from the run's resolved ``config.yaml`` (NaN if absent)."""
     try:
-        tree = yaml.safe_load((Path(run_dir) / "config.yaml").read_text())
-    except (OSError, yaml.YAMLError):
+        tree = yaml.safe_load(read_text(Path(run_dir) / "config.yaml"))
+    except (OSError, LsacpidError, yaml.YAMLError):
         return math.nan
     return _as_float(_lookup(tree, LAMBDA_KEY))
 
@@ -305,7 +305,7 @@ def read_sweep_file(sweep_dir: str | Path) -> dict[str, dict[str, Any]]:
     if not path.exists():
         return {}
     try:
-        trials = (yaml.safe_load(path.read_text()) or {}).get("trials", {})
+        trials = (yaml.safe_load(read_text(path)) or {}).get("trials", {})
     except (yaml.YAMLError, AttributeError) as exc:
         raise ConfigError(f"{path}: not a sweep file ({str(exc).splitlines()[0]})") from None
     if not isinstance(trials, dict):
@@ -341,9 +341,9 @@ def _plan(trial: Trial) -> dict[str, Any] | bool:
     ``run_trial`` (a failed trial's folder is set aside and the trial starts afresh)."""
     run_dir = Path(trial.run_dir)
     try:
-        return json.loads((run_dir / DONE_FILE).read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        pass  # not finished (an unreadable marker cannot happen with atomic writes)
+        return json.loads(read_text(run_dir / DONE_FILE))
+    except (FileNotFoundError, LsacpidError, json.JSONDecodeError):
+        pass  # not finished (a damaged marker: atomic writes leave none, a disk fault might)
     if (run_dir / ERROR_FILE).is_file():
         _aside(run_dir)
         return False

@@ -40,6 +40,7 @@ import numpy as np
 import yaml
 
 from lsacpid.errors import ConfigError
+from lsacpid.fileio import read_text
 from lsacpid.resources import PATHS_DIR
 
 SAMPLE_SPACING = 0.01  # m between centre-line samples
@@ -268,7 +269,7 @@ def load_path(name_or_file: str) -> Track:
     docstring for the schema. Raises ``ConfigError`` naming the offending key or the miss."""
     f = resolve_path_file(name_or_file)
     try:
-        data = yaml.safe_load(f.read_text())
+        data = yaml.safe_load(read_text(f))
     except yaml.YAMLError as exc:
         raise ConfigError(f"{f}: not valid YAML ({str(exc).splitlines()[0]})") from None
     return track_from_dict(data, default_name=f.stem, where=str(f))

@@ -198,3 +198,40 @@ def test_cross_validate_out_must_name_a_file_and_replaces_only_its_own_tables(ru
     for _ in range(2):  # writes its tables, then replaces them
         result = invoke("cross-validate", copy, "--paths", FIXTURE, "--episodes", "1", "--out", tmp_path / "xv")
         assert result.exit_code == 0, result.output
+
+
+def test_binary_files_are_one_line_errors_naming_the_file(run_dir, tmp_path):
+    """A file that is not text (a damaged config.yaml, metrics.csv, path, gains or config file)
+    is one error line naming it, exit 2; nothing is changed. A damaged test CSV is not reused
+    but kept as test_<path>.old1.csv."""
+    junk = b"\x80\xffnot text\x00\xfe"
+    (tmp_path / "junk.yaml").write_bytes(junk)
+    (tmp_path / "user" / "algo").mkdir(parents=True)
+    (tmp_path / "user" / "algo" / "junk.yaml").write_bytes(junk)
+    damaged = {}
+    for name in ("config.yaml", "metrics.csv"):
+        damaged[name] = tmp_path / f"bad_{name.split('.')[0]}"
+        shutil.copytree(run_dir, damaged[name])
+        (damaged[name] / name).write_bytes(junk)
+    befores = {name: snapshot(d) for name, d in damaged.items()}
+    cases = {
+        "resume, metrics.csv": (["train", "--resume", damaged["metrics.csv"], "run.episodes=3", "--no-progress"],
+                                "metrics.csv: not a text file"),
+        "test, config.yaml": (["test", damaged["config.yaml"], "--episodes", "1"], "config.yaml: not a text file"),
+        "plot, metrics.csv": (["plot", damaged["metrics.csv"]], "metrics.csv: not a text file"),
+        "path file": (["config", f"path={tmp_path / 'junk.yaml'}"], "junk.yaml: not a text file"),
+        "gains file": (["baseline", FIXTURE, "--load", tmp_path / "junk.yaml"], "junk.yaml: not a text file"),
+        "config-dir file": (["config", "--config-dir", tmp_path / "user", "algo=junk"], "not a text file"),
+    }
+    for name, (args, needle) in cases.items():
+        result = invoke(*args)
+        lines = result.stderr.strip().splitlines()
+        assert result.exit_code == 2, (name, result.output)
+        assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
+    assert {name: snapshot(d) for name, d in damaged.items()} == befores
+    copy = tmp_path / "bad_test_csv"
+    shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("test_*.csv"))
+    (copy / "test_short_path.csv").write_bytes(junk)
+    result = invoke("test", copy, "--episodes", "1")
+    assert result.exit_code == 0, result.output
+    assert (copy / "test_short_path.old1.csv").read_bytes() == junk
