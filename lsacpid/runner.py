@@ -152,8 +152,8 @@ def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: b
 
     # nothing on disk changes before the config, checkpoint and CSV files have been read and checked
     metrics_csv, eval_csv = run_dir / "metrics.csv", run_dir / "eval.csv"
-    kept = [(metrics_csv, METRICS_COLUMNS, _rows_upto(metrics_csv, episode)),
-            (eval_csv, EVAL_COLUMNS, _rows_upto(eval_csv, episode))]
+    kept = [(metrics_csv, METRICS_COLUMNS, _rows_upto(metrics_csv, METRICS_COLUMNS, episode)),
+            (eval_csv, EVAL_COLUMNS, _rows_upto(eval_csv, EVAL_COLUMNS, episode))]
     run_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(run_dir / "config.yaml", to_yaml(cfg))  # on resume: the raised budget
     for path, columns, rows in kept:  # cut back to the checkpoint's episode
@@ -361,12 +361,16 @@ def cross_validation_tables(labels: list[str], paths: list[str], results: list[l
 
 
 # ---------------------------------------------------------------------------- files
-def _rows_upto(path: Path, episode: int) -> list[dict]:
+def _rows_upto(path: Path, columns: tuple[str, ...], episode: int) -> list[dict]:
     """The rows of ``path`` for episodes <= ``episode`` (none if it is missing or ``episode`` is
-    0); a partial last line (a write cut by a kill) is dropped."""
+    0); a partial last line (a write cut by a kill) is dropped. ``ConfigError`` if its header
+    is not ``columns`` (a file the runner did not write: rewriting it would lose columns)."""
     rows: list[dict] = []
     if path.exists() and episode > 0:
-        for r in csv_reader(path):
+        reader = csv_reader(path)
+        if reader.fieldnames is not None and tuple(reader.fieldnames) != columns:
+            raise ConfigError(f"{path}: not the columns lsacpid train writes ({', '.join(columns[:3])}, ...)")
+        for r in reader:
             try:
                 ok = int(r["episode"]) <= episode and None not in r.values()
             except (TypeError, ValueError):

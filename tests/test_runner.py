@@ -162,3 +162,20 @@ def test_train_and_test_use_the_runs_torch_threads(tmp_path):
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(before)
+
+
+def test_resume_refuses_a_metrics_csv_it_did_not_write(run4, tmp_path):
+    """A metrics.csv without its header (a KeyError before) or with a column of someone else's
+    (a ValueError) is a ConfigError, and nothing in the folder changes."""
+    import shutil
+
+    for name, edit in [("no_header", lambda lines: lines[1:]),
+                       ("extra_column", lambda lines: [lines[0] + ",note"] + [x + ",kept" for x in lines[1:]])]:
+        run_dir = tmp_path / name
+        shutil.copytree(run4, run_dir)
+        metrics = run_dir / "metrics.csv"
+        metrics.write_text("\n".join(edit(metrics.read_text().splitlines())) + "\n")
+        before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+        with pytest.raises(ConfigError, match="metrics.csv: not the columns"):
+            runner.train(tiny("run.episodes=5"), run_dir, resume=True, progress=False)
+        assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before, name
