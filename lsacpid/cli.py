@@ -109,6 +109,8 @@ def sweep_lambda(
     from lsacpid.sweep import AGGREGATE_CSV, SweepProgress, default_sweep_name, run_sweep
 
     overrides = list(overrides or [])
+    if name is not None and (name in (".", "..") or "/" in name):
+        raise LsacpidError(f"--name must be a folder name, got {name!r}")  # no sweep outside --root
     sweep_dir = root / (name or default_sweep_name(overrides, seeds))
     console = Console()
     try:

@@ -132,6 +132,15 @@ def test_bad_sweep_input_fails_before_any_trial(tmp_path):
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.parametrize("name", ["../outside", "a/b", ".."])
+def test_sweep_name_must_be_a_folder_name(tmp_path, name):
+    """--name ../outside (or ..) wrote the sweep outside --root."""
+    root = tmp_path / "root"
+    result = CliRunner().invoke(app, ["sweep-lambda", *TINY, "--seeds", "1", "--root", str(root), "--name", name])
+    assert result.exit_code == 2 and result.stderr.strip().startswith("error: --name must be a folder name")
+    assert list(tmp_path.iterdir()) == []
+
+
 # ---------------------------------------------------------------- real sweeps (tiny training)
 
 
