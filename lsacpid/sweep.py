@@ -310,6 +310,10 @@ def read_sweep_file(sweep_dir: str | Path) -> dict[str, dict[str, Any]]:
         raise ConfigError(f"{path}: not a sweep file ({str(exc).splitlines()[0]})") from None
     if not isinstance(trials, dict):
         raise ConfigError(f"{path}: 'trials' is not a mapping")
+    for tid, entry in trials.items():
+        if not (isinstance(tid, str) and isinstance(entry, dict) and isinstance(entry.get("overrides", []), list)
+                and isinstance(entry.get("swept", {}), dict)):
+            raise ConfigError(f"{path}: trial {tid!r} is not a mapping with an 'overrides' list and a 'swept' mapping")
     return trials
 
 

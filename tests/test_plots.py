@@ -130,6 +130,18 @@ def test_bad_input_is_an_error(tmp_path):
         plot_paths([tmp_path / "missing"])
 
 
+@pytest.mark.parametrize("entry", [5, {"swept": 5}, {"overrides": 5}])
+def test_sweep_file_with_a_malformed_trial_is_an_error(tmp_path, entry):
+    """A sweep.yaml trial that is not a mapping (or whose swept values are not) was an
+    AttributeError traceback."""
+    sweep = write_sweep(tmp_path / "sweep")
+    trials = yaml.safe_load((sweep / SWEEP_FILE).read_text())["trials"]
+    trials[next(iter(trials))] = entry
+    (sweep / SWEEP_FILE).write_text(yaml.safe_dump({"trials": trials}))
+    with pytest.raises(LsacpidError, match="is not a mapping with an 'overrides' list"):
+        plot_paths([sweep])
+
+
 def test_cli_plot_bad_input_exits_2_with_one_line(tmp_path):
     (tmp_path / "empty").mkdir()
     result = CliRunner().invoke(app, ["plot", str(tmp_path / "empty")])
