@@ -87,7 +87,7 @@ def action_from_gains(gains: np.ndarray, cfg: ControlConfig) -> np.ndarray:
     A degenerate range (k_min = k_max) maps to 0."""
     lo, hi = cfg.gain_bounds()
     k = np.asarray(gains, dtype=float).reshape(6)
-    outside = (k < lo - 1e-12) | (k > hi + 1e-12)
+    outside = ~((k >= lo - 1e-12) & (k <= hi + 1e-12))  # NaN is outside every range
     if outside.any():
         bad = [f"{n}={v:g} not in [{l:g}, {h:g}]" for n, v, l, h, o in zip(GAIN_NAMES, k, lo, hi, outside) if o]
         raise ConfigError("gains outside the configured ranges: " + ", ".join(bad))

@@ -92,6 +92,8 @@ def test_gain_map_endpoints_and_round_trip():
 def test_gain_outside_range_is_a_config_error():
     with pytest.raises(ConfigError, match="kmp"):
         action_from_gains([99.0, 0, 0, 0, 0, 0], ControlConfig())
+    with pytest.raises(ConfigError, match="kmi=nan"):  # e.g. `kmi: .nan` in a gains file
+        action_from_gains([1.0, float("nan"), 0, 0, 0, 0], ControlConfig())
 
 
 @pytest.mark.parametrize(
