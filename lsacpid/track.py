@@ -357,7 +357,7 @@ def track_from_dict(data: Any, default_name: str = "path", where: str = "path") 
     interference = []
     for i, item in enumerate(_list(data, "interference", where)):
         w = f"{where}: interference[{i}]"
-        if not isinstance(item, dict) or item.get("type") not in _INTERFERENCE_KEYS:
+        if not isinstance(item, dict) or not isinstance(item.get("type"), str) or item["type"] not in _INTERFERENCE_KEYS:
             raise ConfigError(f"{w}: 'type' must be one of {', '.join(_INTERFERENCE_KEYS)}")
         _check_keys(item, _INTERFERENCE_KEYS[item["type"]], w)
         it = Interference(type=item["type"], at=_num(item, "at", w) % s)

@@ -49,6 +49,7 @@ def test_open_loop_is_rejected_with_the_miss(tmp_path):
         (lambda d: d["start"].pop("x"), "x"),
         (lambda d: d.update(forks=[{"at": 1.0, "angle": 30}]), "length"),
         (lambda d: d.update(interference=[{"type": "smudge", "at": 1.0}]), "type"),
+        (lambda d: d.update(interference=[{"type": ["gap"], "at": 1.0}]), "type"),  # was a TypeError
         (lambda d: d.update(interference=[{"type": "gap", "at": 1.0, "radius": 0.1}]), "radius"),
         (lambda d: d.update(interference=[{"type": "gap", "at": 1.0, "length": 0.5}]), "length"),
     ],
