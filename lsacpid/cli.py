@@ -470,6 +470,8 @@ def perceive(
         "threshold": p.threshold,
     }
     typer.echo(json.dumps(result))
-    if out is not None:
-        if not cv2.imwrite(str(out), draw_perception(gray, p, max(1, 640 // w))):
-            raise LsacpidError(f"--out: could not write {out}")
+    if out is not None:  # written by Python: a failed cv2.imwrite also prints its own WARN line
+        ok, png = cv2.imencode(".png", draw_perception(gray, p, max(1, 640 // w)))
+        if not ok:
+            raise LsacpidError(f"--out: could not encode {out}")
+        out.write_bytes(png.tobytes())
