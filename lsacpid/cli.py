@@ -316,7 +316,11 @@ def baseline(
         raise LsacpidError("PATHS is empty")
     if gains is not None and load is not None:
         raise LsacpidError("give --gains or --load, not both")
-    for f in (save, report):
+    if save is not None and report is not None and save.resolve() == report.resolve():
+        raise LsacpidError("--save and --report name the same file")
+    for f in (save, report):  # checked before the (possibly long) runs
+        if f is not None and f.is_dir():
+            raise LsacpidError(f"{f} is a folder; give a file name")
         if f is not None and f.exists() and not force:
             raise LsacpidError(f"{f} exists; pass --force to replace it")
         if f is not None and not f.parent.is_dir():

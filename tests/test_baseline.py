@@ -98,3 +98,8 @@ def test_cli_save_load_report_and_no_overwrite(tmp_path):
     assert res.exit_code == 2 and "exists" in res.output and save.read_text() == before
     res = runner.invoke(app, ["baseline", "path1", "--gains", "1,0,0,0,0,0", "--load", str(save)])
     assert res.exit_code == 2 and "not both" in res.output
+    # found at the end, after every run, these lost the gains file or were a traceback
+    res = runner.invoke(app, ["baseline", "path1", "--save", str(save), "--report", str(save), "--force"])
+    assert res.exit_code == 2 and "same file" in res.output and save.read_text() == before
+    res = runner.invoke(app, ["baseline", "path1", "--save", str(tmp_path), "--force"])
+    assert res.exit_code == 2 and "is a folder" in res.output
