@@ -142,6 +142,8 @@ def compose(overrides: list[str] | tuple[str, ...] = (), config_dir: str | None 
             raw = hydra_compose(config_name="config", overrides=overrides)
     except yaml.YAMLError as exc:
         raise ConfigError(_yaml_message(exc)) from None
+    except RecursionError:  # Hydra follows a defaults list that includes itself without end
+        raise ConfigError("a config's defaults list includes itself (directly or through another config)") from None
     except UnicodeDecodeError as exc:  # Hydra does not say which file
         where = f" (in --config-dir {config_dir}?)" if config_dir is not None else ""
         raise ConfigError(f"a config file is not a text file{where}: {exc.reason} at byte {exc.start}") from None
@@ -291,7 +293,7 @@ def hydra_message(exc: HydraException) -> str:
         lines = text.splitlines()
         return f"bad override: {lines[0].removeprefix('Error parsing override ')}" + (
             f" ({lines[1]})" if len(lines) > 1 and not lines[1].startswith("See ") else "")
-    cause = exc.__cause__
+    cause = exc.__cause__ or exc.__context__  # a composition error wraps it without `from`
     if isinstance(cause, OmegaConfBaseException):
         key = getattr(cause, "full_key", None)
         if "not in struct" in str(cause) and key:

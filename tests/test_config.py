@@ -111,3 +111,19 @@ def test_malformed_yaml_and_open_path_name_the_file(tmp_path):
         config.compose([f"path={open_loop}"])
     with pytest.raises(ConfigError, match="no such folder"):
         config.compose([], config_dir=str(tmp_path / "missing"))
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("hidden: abc\n", "algo.hidden: expected integer, got 'abc'"),  # was "ValidationError raised ..."
+        ("nonsense: 1\n", "unknown key 'algo.nonsense'"),
+        ("defaults: [loop, _self_]\n", "defaults list includes itself"),  # was a RecursionError
+    ],
+)
+def test_bad_user_config_file_names_the_problem(tmp_path, text, needle):
+    (tmp_path / "algo").mkdir()
+    (tmp_path / "algo" / "loop.yaml").write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        config.compose(["algo=loop"], config_dir=str(tmp_path))
+    assert needle in str(exc.value) and "\n" not in str(exc.value)
