@@ -211,12 +211,17 @@ def load_run_config(run_dir: str | Path, overrides: list[str] | tuple[str, ...] 
         raise ConfigError(f"run folder not found: {run_dir}")
     if not path.is_file():
         raise ConfigError(f"{run_dir} is not a run folder (no config.yaml)")
+    text = read_text(path)
     try:
-        raw = OmegaConf.load(io.StringIO(read_text(path)))
+        raw = OmegaConf.load(io.StringIO(text))
+        if not isinstance(raw, DictConfig) or not raw:  # else validate() would fill in the defaults
+            raise ConfigError(f"{path}: not a run config (empty or not a mapping)")
         if overrides:
             raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(list(overrides)))
     except yaml.YAMLError as exc:
         raise ConfigError(_yaml_message(exc)) from None
+    except OSError as exc:  # OmegaConf.load's error for a YAML number or boolean
+        raise ConfigError(f"{path}: not a run config ({exc})") from None
     except OmegaConfBaseException as exc:
         raise ConfigError(f"{path}: {_omegaconf_message(exc)}") from None
     try:

@@ -179,3 +179,21 @@ def test_resume_refuses_a_metrics_csv_it_did_not_write(run4, tmp_path):
         with pytest.raises(ConfigError, match="metrics.csv: not the columns"):
             runner.train(tiny("run.episodes=5"), run_dir, resume=True, progress=False)
         assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before, name
+
+
+@pytest.mark.parametrize("text", ["", "- 1\n", "5\n"])
+def test_resume_refuses_an_empty_or_non_mapping_config(run4, tmp_path, text):
+    """An empty config.yaml was read as the default config: with no latest.pt, resume started
+    a default run (path1, 200 episodes) there and emptied metrics.csv."""
+    import shutil
+
+    run_dir = tmp_path / "blank"
+    shutil.copytree(run4, run_dir)
+    (run_dir / "config.yaml").write_text(text)
+    (run_dir / "checkpoints" / "latest.pt").unlink()
+    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    with pytest.raises(ConfigError, match="config.yaml: not a run config"):
+        config.load_run_config(run_dir)
+    with pytest.raises(ConfigError, match="config.yaml: not a run config"):
+        runner.train(tiny("run.episodes=5"), run_dir, resume=True, progress=False)
+    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
