@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
 import itertools
 import math
 import time
@@ -51,6 +52,7 @@ from lsacpid.env import LineFollowEnv
 from lsacpid.errors import CheckpointError, ConfigError, LsacpidError
 from lsacpid.fileio import atomic_open, atomic_write_text, csv_cells, csv_reader, flush_to_disk, write_csv
 from lsacpid.metrics import METRICS_COLUMNS, convergence_episode, final_success_rate
+from lsacpid.track import resolve_path_file
 
 RUN_FORMAT = "lsacpid-run-1"
 EVAL_COLUMNS = ("episode", "env_steps", "trials", "successes", "success_rate", "mean_abs_em",
@@ -293,8 +295,9 @@ def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20,
     """Test a run's trained policy on ``path`` (default: its training path): ``episodes`` seeded
     trials of the deterministic policy, written to ``RUN_DIR/test_<path>.csv``.
 
-    Returns (summary, csv path, cached). An existing CSV of the same model, trials and seed is
-    reused (``cached``); one of another model or trial set is kept, renamed
+    Returns (summary, csv path, cached). An existing CSV of the same model, trials, seed and
+    path file contents (``path_sha``) is reused (``cached``); one of another model, trial set or
+    path file (another file of the same name, or the file since edited) is kept, renamed
     ``test_<path>.old<N>.csv``, never overwritten."""
     if episodes < 1:
         raise ConfigError(f"--episodes must be >= 1, got {episodes}")
@@ -306,21 +309,27 @@ def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20,
     env = LineFollowEnv(env_config(cfg))
     try:
         agent, used = load_agent(cfg, run_dir, env.observation_space.shape[0], env.action_space.shape[0])
-        model = f"{used.name}@{agent.updates}"
+        tag = {"model": f"{used.name}@{agent.updates}", "path_sha": path_digest(cfg.path)}
         out = run_dir / f"test_{Path(cfg.path).stem}.csv"
         seeds = [episode_seed(seed, _TEST, i) for i in range(episodes)]
         old = _read_test_csv(out)
-        if old is not None and [r.get("model") for r in old] == [model] * episodes and \
+        if old is not None and all({k: r.get(k) for k in tag} == tag for r in old) and \
                 [int(r["seed"]) for r in old] == seeds:
             return summarize(old), out, True
-        rows = [{**r, "model": model} for r in evaluate(env, agent, episodes, seed, _TEST)]
+        rows = [{**r, **tag} for r in evaluate(env, agent, episodes, seed, _TEST)]
     finally:
         env.close()
     if out.exists():
         n = next(i for i in itertools.count(1) if not out.with_suffix(f".old{i}.csv").exists())
         out.rename(out.with_suffix(f".old{n}.csv"))
-    write_csv(out, TEST_COLUMNS + ("model",), rows)
+    write_csv(out, TEST_COLUMNS + ("model", "path_sha"), rows)
     return summarize(rows), out, False
+
+
+def path_digest(path: str) -> str:
+    """The first 12 hex digits of the SHA-256 of a path's YAML file: which path a test ran on,
+    so that a test is reused only on the same file contents."""
+    return hashlib.sha256(resolve_path_file(path).read_bytes()).hexdigest()[:12]
 
 
 def _read_test_csv(path: Path) -> list[dict] | None:

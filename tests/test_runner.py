@@ -122,7 +122,7 @@ def test_test_run_is_deterministic_and_cached(run4):
     summary, out, cached = runner.test_run(run4, None, episodes=2, seed=5)
     assert out == run4 / "test_short_path.csv" and not cached
     table = rows(out)
-    assert len(table) == 2 and list(table[0]) == list(runner.TEST_COLUMNS) + ["model"]
+    assert len(table) == 2 and list(table[0]) == list(runner.TEST_COLUMNS) + ["model", "path_sha"]
     assert summary["trials"] == 2 and summary["successes"] == sum(int(r["success"]) for r in table)
     again, _, cached = runner.test_run(run4, None, episodes=2, seed=5)
     assert cached and again == summary
@@ -130,6 +130,18 @@ def test_test_run_is_deterministic_and_cached(run4):
     assert not cached and other["trials"] == 3 and len(rows(out)) == 3
     assert rows(run4 / "test_short_path.old1.csv") == table  # the older test is kept
     assert rows(out)[:2] == table  # same seeds, same deterministic policy: same first trials
+
+
+def test_test_run_reuses_a_test_only_on_the_same_path_file(run4, tmp_path):
+    """A file of the same name elsewhere, or the same file edited, is tested afresh (the older
+    test is kept), not answered from the cached CSV of another path."""
+    other = tmp_path / FIXTURE.name
+    other.write_text(FIXTURE.read_text().replace("straight: 0.8", "straight: 1.0"))
+    _, out, cached = runner.test_run(run4, str(FIXTURE), episodes=1, seed=9)
+    assert not cached and runner.test_run(run4, str(FIXTURE), episodes=1, seed=9)[2]
+    _, other_out, cached = runner.test_run(run4, str(other), episodes=1, seed=9)
+    assert other_out == out and not cached
+    assert rows(out)[0]["path_sha"] == runner.path_digest(str(other)) != runner.path_digest(str(FIXTURE))
 
 
 def test_resume_rejects_a_corrupt_or_foreign_latest_checkpoint(run4, tmp_path):
