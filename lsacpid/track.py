@@ -248,6 +248,7 @@ _INTERFERENCE_KEYS = {
     "noise": {"type", "at", "offset", "radius", "count", "size", "seed", "gray"},
 }
 MAX_GAP = 0.1  # m; longer gaps are a different path, not interference
+MAX_NOISE_SPECKS = 10_000  # specks per noise patch; each is drawn one by one into the texture
 
 
 def resolve_path_file(name_or_file: str) -> Path:
@@ -367,8 +368,9 @@ def track_from_dict(data: Any, default_name: str = "path", where: str = "path") 
         for key in ("count", "seed", "gray"):
             if key in item:
                 v = item[key]
-                if not isinstance(v, int) or isinstance(v, bool) or v < 0 or (key == "gray" and v > 255):
-                    raise ConfigError(f"{w}: '{key}' must be a non-negative integer{' <= 255' if key == 'gray' else ''}")
+                limit = {"gray": 255, "count": MAX_NOISE_SPECKS}.get(key)
+                if not isinstance(v, int) or isinstance(v, bool) or v < 0 or (limit is not None and v > limit):
+                    raise ConfigError(f"{w}: '{key}' must be a non-negative integer{f' <= {limit}' if limit else ''}")
                 setattr(it, key, v)
         if it.type == "gap" and it.length > MAX_GAP:
             raise ConfigError(f"{w}: gap 'length' {it.length} m is longer than {MAX_GAP} m")

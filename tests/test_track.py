@@ -52,6 +52,7 @@ def test_open_loop_is_rejected_with_the_miss(tmp_path):
         (lambda d: d.update(interference=[{"type": ["gap"], "at": 1.0}]), "type"),  # was a TypeError
         (lambda d: d.update(interference=[{"type": "gap", "at": 1.0, "radius": 0.1}]), "radius"),
         (lambda d: d.update(interference=[{"type": "gap", "at": 1.0, "length": 0.5}]), "length"),
+        (lambda d: d.update(interference=[{"type": "noise", "at": 1.0, "count": 10**8}]), "count' .* <= 10000"),
     ],
 )
 def test_schema_errors_name_the_key(mutate, key):
