@@ -4,6 +4,7 @@ library, turn expected errors into one-line messages with exit code 2."""
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -35,6 +36,7 @@ def main() -> None:
 def run() -> None:
     """Console-script entry: ``app()``, with Click's usage errors (an unknown option, a
     non-integer ``--episodes``) printed as one ``error:`` line too, exit code 2."""
+    _open_closed_std_descriptors()
     try:
         code = app(standalone_mode=False)
     except click_errors.NoArgsIsHelpError as exc:
@@ -47,6 +49,16 @@ def run() -> None:
         typer.echo("aborted", err=True)
         sys.exit(130)
     sys.exit(code if isinstance(code, int) else 0)
+
+
+def _open_closed_std_descriptors() -> None:
+    """Point a closed stdin/stdout/stderr (``lsacpid ... >&-``) at /dev/null: otherwise the next
+    file opened would take its descriptor and receive what C libraries print there."""
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            os.open(os.devnull, os.O_RDWR)  # the lowest free descriptor: this one
 
 
 def _check_png_out(out: Path) -> None:

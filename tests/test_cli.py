@@ -236,3 +236,15 @@ def test_binary_files_are_one_line_errors_naming_the_file(run_dir, tmp_path):
     result = invoke("test", copy, "--episodes", "1")
     assert result.exit_code == 0, result.output
     assert (copy / "test_short_path.old1.csv").read_bytes() == junk
+
+
+def test_console_script_with_stdout_closed(tmp_path):
+    """``lsacpid show-path ... >&-``: stdout closed; the command still works, no traceback."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "p.png"
+    proc = subprocess.run(f"{sys.executable} -c 'from lsacpid.cli import run; run()' show-path path1 --out {out} >&-",
+                          shell=True, capture_output=False, stderr=subprocess.PIPE, text=True, timeout=120)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert out.stat().st_size > 0

@@ -16,7 +16,9 @@ from collections.abc import Iterator
 @contextlib.contextmanager
 def silenced(fd: int) -> Iterator[None]:
     """Point file descriptor ``fd`` (1 or 2) at /dev/null for the duration (C-level output too)."""
-    (sys.stdout if fd == 1 else sys.stderr).flush()
+    stream = sys.stdout if fd == 1 else sys.stderr
+    if stream is not None:  # None: Python started with that descriptor closed
+        stream.flush()
     saved, devnull = os.dup(fd), os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, fd)
