@@ -186,8 +186,8 @@ def train(
     if resume is not None:
         if config_dir is not None:
             raise LsacpidError("--config-dir cannot be combined with --resume (the run folder holds its config)")
-        for key in (o.split("=", 1)[0].lstrip("+~") for o in overrides):  # the runner would ignore these
-            if key in ("run.name", "run.out_dir"):
+        for key in (o.split("=", 1)[0].lstrip("+~") for o in overrides):  # checked before any merge
+            if key not in ("run.episodes", "run.env_steps"):
                 raise LsacpidError(f"cannot change {key} when resuming {resume} (only run.episodes, run.env_steps)")
         cfg = load_run_config(resume, overrides)
         run_dir = resume
