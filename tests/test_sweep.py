@@ -247,3 +247,50 @@ def test_ray_address_host_port(address, expected):
 def test_ray_address_with_a_bad_port_is_an_error():
     with pytest.raises(LsacpidError, match="bad Ray address 'head:abc'"):
         _ray_host_port("head:abc")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
+def test_local_workers_die_with_a_killed_driver(tmp_path):
+    """kill -9 of the sweep driver takes its workers down too (they would go on writing the trial
+    folders that a rerun resumes)."""
+    import signal
+    import subprocess
+    import time
+
+    def children(pid: int) -> set[int]:
+        out = set()
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.add(int(stat.parent.name))
+        return out
+
+    def alive(pid: int) -> bool:
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except OSError:
+            return False
+
+    overrides = [o for o in TINY if not o.startswith("run.episodes")] + ["run.episodes=100000"]
+    code = ("import sys; from lsacpid.sweep import run_sweep; "
+            f"run_sweep(sys.argv[1:], 1, {str(tmp_path / 'sw')!r}, workers=1)")
+    driver = subprocess.Popen([sys.executable, "-c", code, *overrides])
+    try:
+        deadline = time.monotonic() + 60
+        while not (tmp_path / "sw").is_dir() or not list((tmp_path / "sw").glob("*/metrics.csv")):
+            assert time.monotonic() < deadline and driver.poll() is None, "the trial never started"
+            time.sleep(0.2)
+        workers = children(driver.pid)
+        assert workers
+        driver.send_signal(signal.SIGKILL)
+        driver.wait()
+        deadline = time.monotonic() + 20
+        while any(alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not any(alive(w) for w in workers)
+    finally:
+        if driver.poll() is None:
+            driver.kill()
