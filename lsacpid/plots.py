@@ -286,6 +286,11 @@ def plot_paths(paths: Sequence[str | Path], out_dir: str | Path | None = None, s
         else:
             raise LsacpidError(f"no such folder: {p}")
     out = Path(out_dir) if out_dir is not None else None
+    for group in (runs, sweeps):  # several of a kind go to out/<folder name>
+        names = [p.name for p in group]
+        clash = next((n for n in names if names.count(n) > 1), None)
+        if out is not None and clash is not None:
+            raise LsacpidError(f"--out: two folders are named {clash}; their figures would overwrite each other in {out}")
     loaded = [load_run(p) for p in runs]
     written: list[Path] = []
     for p, run in zip(runs, loaded):

@@ -128,6 +128,10 @@ def test_bad_input_is_an_error(tmp_path):
         plot_paths([tmp_path / "empty"])
     with pytest.raises(LsacpidError, match="no such folder"):
         plot_paths([tmp_path / "missing"])
+    same = [write_run(tmp_path / "a" / "run", lam=1.0), write_run(tmp_path / "b" / "run", lam=0.0)]
+    with pytest.raises(LsacpidError, match="two folders are named run"):
+        plot_paths(same, out_dir=tmp_path / "figs")
+    assert not (tmp_path / "figs").exists()
 
 
 @pytest.mark.parametrize("entry", [5, {"swept": 5}, {"overrides": 5}])
