@@ -24,6 +24,15 @@ def invoke(*args: str):
     return cli.invoke(app, [str(a) for a in args])
 
 
+def assert_one_line_errors(cases: dict[str, tuple[list, str]]) -> None:
+    """Each case (name -> (CLI arguments, text its error line holds)) exits 2 with one line."""
+    for name, (args, needle) in cases.items():
+        result = invoke(*args)
+        lines = result.stderr.strip().splitlines()
+        assert result.exit_code == 2, (name, result.output)
+        assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
+
+
 def snapshot(folder: Path) -> dict[str, str]:
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted(folder.rglob("*")) if p.is_file()}
@@ -96,11 +105,7 @@ def test_bad_input_exits_2_with_one_line_and_leaves_runs_untouched(run_dir, tmp_
         "cross-validate bad path": (["cross-validate", run_dir, "--paths", "path1,nowhere", "--episodes", "1",
                                      "--out", tmp_path / "xv"], "unknown path 'nowhere'"),
     }
-    for name, (args, needle) in cases.items():
-        result = invoke(*args)
-        lines = result.stderr.strip().splitlines()
-        assert result.exit_code == 2, (name, result.output)
-        assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
+    assert_one_line_errors(cases)
     assert snapshot(run_dir) == before
 
 
@@ -161,11 +166,7 @@ def test_unusable_files_and_folders_are_one_line_errors(run_dir, tmp_path):
         "plot --out is a file": (["plot", run_dir, "--out", a_file], f"{a_file}: File exists"),
         "metrics.csv is a folder": (["train", "--resume", broken, "run.episodes=3", "--no-progress"], "Is a directory"),
     }
-    for name, (args, needle) in cases.items():
-        result = invoke(*args)
-        lines = result.stderr.strip().splitlines()
-        assert result.exit_code == 2, (name, result.output)
-        assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
+    assert_one_line_errors(cases)
     assert snapshot(run_dir) == before
     with pytest.raises(FileNotFoundError) as info:
         atomic_write_text(tmp_path / "no_folder" / "config.yaml", "x")
@@ -225,11 +226,7 @@ def test_binary_files_are_one_line_errors_naming_the_file(run_dir, tmp_path):
         "gains file": (["baseline", FIXTURE, "--load", tmp_path / "junk.yaml"], "junk.yaml: not a text file"),
         "config-dir file": (["config", "--config-dir", tmp_path / "user", "algo=junk"], "not a text file"),
     }
-    for name, (args, needle) in cases.items():
-        result = invoke(*args)
-        lines = result.stderr.strip().splitlines()
-        assert result.exit_code == 2, (name, result.output)
-        assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], (name, lines)
+    assert_one_line_errors(cases)
     assert {name: snapshot(d) for name, d in damaged.items()} == befores
     copy = tmp_path / "bad_test_csv"
     shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("test_*.csv"))
