@@ -132,6 +132,12 @@ def steps_per_lap(success: np.ndarray, steps: np.ndarray) -> float:
     return float(np.mean(np.asarray(steps, dtype=float)[ok])) if ok.any() else math.nan
 
 
+def final_steps_per_lap(success: np.ndarray, steps: np.ndarray, window: int = SUCCESS_WINDOW) -> float:
+    """Steps per lap over the last ``window`` episodes (the run's final figure, as the final
+    success rate)."""
+    return steps_per_lap(success[-window:], steps[-window:])
+
+
 def _betacf(a: float, b: float, x: float) -> float:
     """Continued fraction of the regularised incomplete beta function (modified Lentz)."""
     tiny, eps = 1e-300, 1e-15

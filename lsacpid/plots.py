@@ -37,11 +37,11 @@ from lsacpid.errors import LsacpidError
 from lsacpid.metrics import (
     SUCCESS_WINDOW,
     convergence_episode,
+    final_steps_per_lap,
     mean_ci,
     moving_average,
     read_metrics_csv,
     rolling_success_rate,
-    steps_per_lap,
 )
 from lsacpid.sweep import DONE_FILE, LAMBDA_KEY, SEED_KEY, SWEEP_FILE, read_sweep_file, resolved_lambda
 
@@ -103,7 +103,7 @@ def load_run(run_dir: str | Path) -> RunCurves:
         tracking_error=m["mean_abs_em"],
         success_rate=rolling_success_rate(success),
         convergence=convergence_episode(success),
-        steps_per_lap=steps_per_lap(success[-SUCCESS_WINDOW:], m["steps"][-SUCCESS_WINDOW:]),
+        steps_per_lap=final_steps_per_lap(success, m["steps"]),
     )
 
 

@@ -53,10 +53,10 @@ from lsacpid.fileio import atomic_write_text, read_text, write_csv
 from lsacpid.metrics import (
     SUCCESS_WINDOW,
     convergence_episode,
+    final_steps_per_lap,
     final_success_rate,
     mean_ci,
     read_metrics_csv,
-    steps_per_lap,
 )
 
 SWEEP_FILE = "sweep.yaml"
@@ -208,13 +208,12 @@ def trial_stats(run_dir: str | Path, window: int = SUCCESS_WINDOW) -> dict[str, 
     """Convergence episode, final success rate, steps per lap and episode count of a run."""
     m = read_metrics_csv(Path(run_dir) / "metrics.csv")
     success = m["success"] > 0.5
-    tail = slice(max(0, len(success) - window), None)
     conv = convergence_episode(success, window)
     return {
         "episodes": int(len(success)),
         "convergence_episode": math.nan if conv is None else conv,
         "final_success_rate": final_success_rate(success, window),
-        "steps_per_lap": steps_per_lap(success[tail], m["steps"][tail]) if "steps" in m else math.nan,
+        "steps_per_lap": final_steps_per_lap(success, m["steps"], window) if "steps" in m else math.nan,
         "wall_s": float(m["wall_s"][-1]) if "wall_s" in m and len(success) else math.nan,
     }
 

@@ -10,6 +10,7 @@ from lsacpid.metrics import (
     METRICS_COLUMNS,
     convergence_episode,
     ema,
+    final_steps_per_lap,
     final_success_rate,
     mean_ci,
     moving_average,
@@ -81,6 +82,9 @@ def test_final_success_rate_and_steps_per_lap():
     assert math.isnan(final_success_rate([]))
     assert steps_per_lap([1, 0, 1], [100, 5, 120]) == pytest.approx(110.0)
     assert math.isnan(steps_per_lap([0, 0], [1, 2]))
+    success, steps = np.array([1, 1, 0, 1]), np.array([50, 100, 5, 120])
+    assert final_steps_per_lap(success, steps, window=3) == pytest.approx(110.0)  # the last 3 only
+    assert final_steps_per_lap(success, steps, window=10) == pytest.approx(90.0)
 
 
 @pytest.mark.parametrize(
