@@ -186,9 +186,10 @@ def train(
     if resume is not None:
         if config_dir is not None:
             raise LsacpidError("--config-dir cannot be combined with --resume (the run folder holds its config)")
+        budget = [f"run.{k}" for k in runner.RESUMABLE_KEYS]
         for key in (o.split("=", 1)[0].lstrip("+~") for o in overrides):  # checked before any merge
-            if key not in ("run.episodes", "run.env_steps"):
-                raise LsacpidError(f"cannot change {key} when resuming {resume} (only run.episodes, run.env_steps)")
+            if key not in budget:
+                raise LsacpidError(f"cannot change {key} when resuming {resume} (only {', '.join(budget)})")
         cfg = load_run_config(resume, overrides)
         run_dir = resume
     else:
