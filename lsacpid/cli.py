@@ -233,9 +233,9 @@ def test(
 ) -> None:
     """Test a trained policy on a path: N seeded trials and a summary line.
 
-    Per-trial CSV RUN_DIR/test_<path>.csv (an older one of another model or
-    trial set is kept as test_<path>.old<N>.csv); the summary gives
-    successes, mean |e_m| and the mean steps of the successful laps."""
+    Per-trial CSV RUN_DIR/test_<path>.csv (an older one of another model,
+    trial set or path file is kept as test_<path>.old<N>.csv); the summary
+    gives successes, mean |e_m| and the mean steps of the successful laps."""
     from lsacpid import runner
 
     summary, out, cached = runner.test_run(run_dir, path, episodes, seed)
