@@ -16,7 +16,9 @@ Choices:
   what it holds; ids are stable, which is what lets a rerun skip finished trials.
 - Seeds are ``0 .. K-1`` (``--seeds K``); ``seed`` may not be given as an override.
 - All trial configs are composed in the driver before anything starts, so a bad key or value
-  is one error up front; only run-time failures become failed trials.
+  is one error up front; only run-time failures become failed trials. With ``--backend ray``
+  the driver connects to Ray before it writes anything, so a failed connection leaves the sweep
+  folder as it was (or absent).
 - A rerun skips trials with ``DONE.json``; it resumes a trial interrupted mid-run (run folder
   with ``config.yaml`` but no marker) with ``train(..., resume=True)``; a trial that failed is
   retried from scratch after its folder is renamed to ``<trial-id>.failed-N`` (kept, never
@@ -28,6 +30,7 @@ Choices:
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
@@ -318,8 +321,9 @@ def read_sweep_file(sweep_dir: str | Path) -> dict[str, dict[str, Any]]:
     return trials
 
 
-def _record_trials(sweep_dir: Path, trials: Sequence[Trial]) -> None:
-    """Add the trials to ``sweep.yaml``; an existing id with other overrides is an error."""
+def _merged_trials(sweep_dir: Path, trials: Sequence[Trial]) -> dict[str, dict[str, Any]]:
+    """``sweep.yaml``'s trials with these added (nothing written); an existing id with other
+    overrides is an error."""
     known = read_sweep_file(sweep_dir)
     for t in trials:
         old = known.get(t.trial_id)
@@ -329,8 +333,7 @@ def _record_trials(sweep_dir: Path, trials: Sequence[Trial]) -> None:
                 "not these; choose another --name"
             )
         known[t.trial_id] = {"overrides": list(t.overrides), "swept": dict(t.swept)}
-    sweep_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(sweep_dir / SWEEP_FILE, yaml.safe_dump({"trials": known}, sort_keys=False))
+    return known
 
 
 def _validate(trials: Sequence[Trial]) -> None:
@@ -341,14 +344,18 @@ def _validate(trials: Sequence[Trial]) -> None:
         compose(list(t.overrides), t.config_dir)
 
 
-def _plan(trial: Trial) -> dict[str, Any] | bool:
-    """A finished trial's recorded result (skip it); otherwise the ``resume`` flag for
-    ``run_trial`` (a failed trial's folder is set aside and the trial starts afresh)."""
-    run_dir = Path(trial.run_dir)
+def _finished(trial: Trial) -> dict[str, Any] | None:
+    """A finished trial's recorded result (skip it), None for a trial still to run."""
     try:
-        return json.loads(read_text(run_dir / DONE_FILE))
+        return json.loads(read_text(Path(trial.run_dir) / DONE_FILE))
     except (FileNotFoundError, LsacpidError, json.JSONDecodeError):
-        pass  # not finished (a damaged marker: atomic writes leave none, a disk fault might)
+        return None  # not finished (a damaged marker: atomic writes leave none, a disk fault might)
+
+
+def _prepare(trial: Trial) -> bool:
+    """The ``resume`` flag for ``run_trial`` of an unfinished trial (a failed trial's folder is
+    set aside and the trial starts afresh)."""
+    run_dir = Path(trial.run_dir)
     if (run_dir / ERROR_FILE).is_file():
         _aside(run_dir)
         return False
@@ -453,10 +460,9 @@ def _check_ray_address(address: str | None) -> None:
     raise LsacpidError(f"cannot reach a Ray cluster at {shown}: {reason}")
 
 
-def _run_ray(
-    jobs: Sequence[tuple[Trial, bool]], workers: int, address: str | None
-) -> Iterator[dict[str, Any]]:
-    """Run the jobs as Ray tasks (``num_cpus=1`` each); yield results as they complete.
+@contextlib.contextmanager
+def _ray_session(workers: int, address: str | None) -> Iterator[Any]:
+    """Start or join Ray (``LsacpidError`` if that fails), yield the ``ray`` module, shut down.
 
     ``address`` None or ``"local"`` starts a local instance with ``workers`` CPUs; anything
     else (``"auto"``, ``"ray://host:10001"``, ``"host:6379"``) connects to that cluster, whose
@@ -474,18 +480,24 @@ def _run_ray(
     except (ConnectionError, ValueError, RuntimeError) as exc:
         raise LsacpidError(f"cannot start/connect Ray at {address or 'local'}: {exc}") from None
     try:
-        task = ray.remote(num_cpus=1)(run_trial)
-        refs = {task.remote(t, resume): t for t, resume in jobs}
-        pending = list(refs)
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            ref = ready[0]
-            try:
-                yield ray.get(ref)
-            except Exception as exc:  # the task's worker died; run_trial itself never raises
-                yield _failed_result(refs[ref], f"Ray task failed: {type(exc).__name__}")
+        yield ray
     finally:
         ray.shutdown()
+
+
+def _run_ray(ray: Any, jobs: Sequence[tuple[Trial, bool]]) -> Iterator[dict[str, Any]]:
+    """Run the jobs as Ray tasks (``num_cpus=1`` each) of a started ``_ray_session``; yield
+    results as they complete."""
+    task = ray.remote(num_cpus=1)(run_trial)
+    refs = {task.remote(t, resume): t for t, resume in jobs}
+    pending = list(refs)
+    while pending:
+        ready, pending = ray.wait(pending, num_returns=1)
+        ref = ready[0]
+        try:
+            yield ray.get(ref)
+        except Exception as exc:  # the task's worker died; run_trial itself never raises
+            yield _failed_result(refs[ref], f"Ray task failed: {type(exc).__name__}")
 
 
 def run_sweep(
@@ -516,30 +528,32 @@ def run_sweep(
         raise ConfigError(f"sweep folder {sweep_dir} is a file")
     trials = expand_trials(overrides, seeds, sweep_dir, config_dir)
     _validate(trials)
-    _record_trials(sweep_dir, trials)
+    known = _merged_trials(sweep_dir, trials)
 
     report = SweepReport(sweep_dir=sweep_dir, results=[])
-    jobs = []
+    to_run = []
     for t in trials:
-        plan = _plan(t)
-        if isinstance(plan, dict):
-            report.results.append(plan)
-            report.skipped.append(t.trial_id)
+        done = _finished(t)
+        if done is None:
+            to_run.append(t)
         else:
-            jobs.append((t, plan))
-    if on_start:
-        on_start(len(jobs), len(report.skipped))
-    if jobs:
-        stream = (
-            _run_local(jobs, min(workers, len(jobs)))
-            if backend == "local"
-            else _run_ray(jobs, min(workers, len(jobs)), address)
-        )
-        for result in stream:
-            report.results.append(result)
-            report.ran.append(result["trial_id"])
-            if on_result:
-                on_result(result)
+            report.results.append(done)
+            report.skipped.append(t.trial_id)
+    workers = min(workers, len(to_run))  # used only when there is something to run
+    # Ray is started or joined before anything is written: a failed connection changes nothing
+    session = _ray_session(workers, address) if backend == "ray" and to_run else contextlib.nullcontext()
+    with session as ray:
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(sweep_dir / SWEEP_FILE, yaml.safe_dump({"trials": known}, sort_keys=False))
+        jobs = [(t, _prepare(t)) for t in to_run]
+        if on_start:
+            on_start(len(jobs), len(report.skipped))
+        if jobs:
+            for result in _run_local(jobs, workers) if backend == "local" else _run_ray(ray, jobs):
+                report.results.append(result)
+                report.ran.append(result["trial_id"])
+                if on_result:
+                    on_result(result)
     order = {t.trial_id: i for i, t in enumerate(trials)}
     report.results.sort(key=lambda r: order[r["trial_id"]])
     write_tables(sweep_dir, report.results)

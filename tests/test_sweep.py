@@ -8,6 +8,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from typer.testing import CliRunner
@@ -231,6 +232,30 @@ def test_unreachable_ray_address_fails_fast_with_one_line(tmp_path, address):
     assert result.output.strip().splitlines() == [
         f"error: cannot reach a Ray cluster at {address}: connection refused"]
     assert not any(tmp_path.iterdir())  # failed before any work
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new sweep", "existing sweep"])
+def test_failed_ray_connection_writes_nothing(tmp_path, monkeypatch, existing):
+    """--address auto with no Ray cluster running (ray.init's ConnectionError) wrote a new
+    sweep's sweep.yaml, and in an existing sweep rewrote it and set failed trials aside, before
+    the error."""
+    def no_cluster(**kwargs):
+        raise ConnectionError("Could not find any running Ray instance.")
+
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setitem(sys.modules, "ray", SimpleNamespace(init=no_cluster, shutdown=lambda: None))
+    if existing:
+        failed = tmp_path / "s" / "algo.lam=0__seed=0"
+        failed.mkdir(parents=True)
+        (failed / ERROR_FILE).write_text("RuntimeError: boom\n")
+        (tmp_path / "s" / "sweep.yaml").write_text("trials: {}\n")
+    before = {p: p.read_bytes() if p.is_file() else None for p in tmp_path.rglob("*")}
+    result = CliRunner().invoke(app, ["sweep-lambda", "algo.lam=0,1", *TINY, "--seeds", "1", "--backend", "ray",
+                                      "--address", "auto", "--root", str(tmp_path), "--name", "s"])
+    assert result.exit_code == 2, result.output
+    assert result.output.strip().splitlines() == [
+        "error: cannot start/connect Ray at auto: Could not find any running Ray instance."]
+    assert {p: p.read_bytes() if p.is_file() else None for p in tmp_path.rglob("*")} == before
 
 
 @pytest.mark.parametrize("address, expected", [
