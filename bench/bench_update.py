@@ -14,8 +14,9 @@ without (forward of pi, both Q twice, V and target V; weight and input gradients
 and pi; the Jpi input gradient through the minimising critic), on operands as many and as
 large as the update's, plus one fused Adam step over as many parameters as the agent trains,
 and nothing else. SB3's time over that floor is the highest ratio any float32 implementation of
-this update could reach on this machine. The last line is the ratio ours/SB3
-at width 256 with the default float32 numerics.
+this update could reach on this machine. For a like-for-like bf16 comparison SB3's ``train()``
+is also timed with its products in bfloat16 (the same process-wide oneDNN setting). The last
+line is the ratio ours/SB3 at width 256 with the default float32 numerics.
 
     .venv/bin/python bench/bench_update.py [--rounds 9] [--per-round 25]
 """
@@ -64,7 +65,7 @@ def make_ours(hidden: int, data, **cfg_kw):
     return agent.update
 
 
-def make_sb3(hidden: int, data):
+def make_sb3(hidden: int, data, cpu_matmul: str = "fp32"):
     from stable_baselines3 import SAC
     from stable_baselines3.common.logger import configure
 
@@ -74,7 +75,12 @@ def make_sb3(hidden: int, data):
     obs, act, rew, nxt, done = data
     for i in range(len(obs)):
         model.replay_buffer.add(obs[i:i + 1], nxt[i:i + 1], act[i:i + 1], rew[i:i + 1], done[i:i + 1], [{}])
-    return lambda: model.train(gradient_steps=1, batch_size=BATCH)
+    from lsacpid.agent.lsac import cpu_matmul as precision
+
+    def step() -> None:
+        with precision(cpu_matmul):
+            model.train(gradient_steps=1, batch_size=BATCH)
+    return step
 
 
 def float32_floor(hidden: int):
@@ -145,9 +151,11 @@ def main() -> None:
         print(f"width {hidden:3d}: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
               f"ratio {r['ours'] / r['sb3']:.2f}")
     r = compare(256, a.rounds, a.per_round, extra={"ours_bf16": {"cpu_matmul": "bf16"}},
-                plain={"floor": float32_floor(256)})
+                plain={"floor": float32_floor(256), "sb3_bf16": make_sb3(256, random_transitions(5000), "bf16")})
     print(f"width 256: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
           f"ours with cpu_matmul=bf16 {r['ours_bf16']:7.1f} upd/s (ratio {r['ours_bf16'] / r['sb3']:.2f})")
+    print(f"bf16 products in both: ours {r['ours_bf16']:7.1f} upd/s   sb3 {r['sb3_bf16']:7.1f} upd/s   "
+          f"ratio {r['ours_bf16'] / r['sb3_bf16']:.2f}")
     print(f"float32 floor at width 256: the 16 hidden-layer products and Adam alone {1e3 / r['floor']:.2f} ms "
           f"({r['floor']:.1f}/s) vs ours {1e3 / r['ours']:.2f} ms, sb3 {1e3 / r['sb3']:.2f} ms per update: "
           f"no float32 update can exceed ratio {r['floor'] / r['sb3']:.2f}")

@@ -142,7 +142,7 @@ def test_bf16_matmul_option_gives_nearly_the_same_gradients():
     eps = torch.randn(agent.cfg.batch_size, ACT)
     losses_on(agent, batch, eps)
     fp32 = [p.grad.clone() for p in agent.params]
-    with torch.no_grad(), lsac_module._cpu_matmul("bf16"):
+    with torch.no_grad(), lsac_module.cpu_matmul("bf16"):
         agent._compute_gradients(batch, eps)
     assert torch.backends.mkldnn.matmul.fp32_precision != "bf16"  # restored after the block
     num = sum((p.grad - g).square().sum() for p, g in zip(agent.params, fp32))

@@ -258,7 +258,7 @@ class LSAC:
             raise RuntimeError("LSAC.update() needs at least one stored transition")
         batch = self.buffer.sample(self.gen)
         torch.randn(self._eps.shape, generator=self.gen, out=self._eps)
-        with torch.no_grad(), _cpu_matmul(self.cfg.cpu_matmul):
+        with torch.no_grad(), cpu_matmul(self.cfg.cpu_matmul):
             values = self._compute_gradients(batch, self._eps)
         q, v, pi, entropy, alpha = values.tolist()
         # one reduction: a sum is finite only if every term is (an overflow counts as divergence)
@@ -391,9 +391,10 @@ def _check_compatible(agent: LSAC, sd: dict) -> None:
 
 
 @contextlib.contextmanager
-def _cpu_matmul(precision: str):
+def cpu_matmul(precision: str):
     """Inside the block, CPU float32 matrix products run in bfloat16 when ``precision`` is bf16
-    (oneDNN's implicit down-conversion; the tensors, the sums and Adam stay float32)."""
+    (oneDNN's implicit down-conversion; the tensors, the sums and Adam stay float32). A process
+    setting, so it applies to any torch code in the block (``bench_update.py`` times SB3 in it)."""
     if precision == "fp32":
         yield
         return
