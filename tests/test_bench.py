@@ -1,0 +1,41 @@
+"""Every benchmark under bench/ runs to the end in a reduced setting and prints its figures.
+
+The numbers themselves are machine-dependent and not asserted (docs/BENCHMARKS.md has them);
+this keeps the scripts from breaking unnoticed when the code they time changes.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "bench"
+NUMBER = r"-?\d+(?:\.\d+)?"
+
+# script, reduced arguments, a regular expression its last line must match
+CASES = [
+    ("bench_sim.py", ["--steps", "30"], rf"physics \+ render {NUMBER} steps/s"),
+    ("bench_env.py", ["--steps", "30"], rf"^env steps/s: {NUMBER} wall"),
+    ("bench_perception.py", ["--frames", "5", "--repeat", "1"], rf"^160x120: wall median {NUMBER} ms/frame"),
+    ("bench_train.py", ["--steps", "20", "--widths", "64"], rf"^width  64: +{NUMBER} ms/step CPU"),
+    ("bench_update.py", ["--rounds", "1", "--per-round", "1"], rf"^ratio ours/sb3 at 2 x 256, batch 512: {NUMBER}$"),
+    ("compare_sb3.py", ["--steps", "300", "--seeds", "1", "--workers", "1", "--warmup", "100",
+                        "--eval-episodes", "1", "--batch", "64", "--hidden", "32"],
+     rf"^final mean return ours {NUMBER} vs sb3 {NUMBER}"),
+]
+
+
+def test_every_bench_script_is_covered():
+    assert sorted(p.name for p in BENCH.glob("*.py")) == sorted(case[0] for case in CASES)
+
+
+@pytest.mark.parametrize("script,args,last_line", CASES, ids=[case[0] for case in CASES])
+def test_bench_runs(script: str, args: list[str], last_line: str):
+    done = subprocess.run([sys.executable, str(BENCH / script), *args], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert re.search(last_line, done.stdout.strip().splitlines()[-1]), done.stdout[-2000:]
