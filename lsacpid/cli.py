@@ -61,12 +61,19 @@ def _open_closed_std_descriptors() -> None:
             os.open(os.devnull, os.O_RDWR)  # the lowest free descriptor: this one
 
 
-def _check_png_out(out: Path) -> None:
-    """An ``--out`` image must be a .png name in an existing folder (checked before any work)."""
+#: The ``--force`` option of the commands whose ``--out`` is checked by ``_check_png_out``.
+ForceOption = Annotated[bool, typer.Option(help="Replace an existing --out file.")]
+
+
+def _check_png_out(out: Path, force: bool) -> None:
+    """An ``--out`` image must be a .png name in an existing folder, and an existing file is
+    replaced only with ``--force`` (checked before any work)."""
     if not out.parent.is_dir():
         raise LsacpidError(f"--out: folder does not exist: {out.parent}")
     if out.suffix.lower() != ".png":
         raise LsacpidError(f"--out: expected a .png file name, got {out.name}")
+    if out.exists() and not force:
+        raise LsacpidError(f"--out: {out} exists; pass --force to replace it")
 
 
 def user_errors(fn: F) -> F:
@@ -385,6 +392,7 @@ def show_path(
         Optional[list[str]],
         typer.Argument(help="Config overrides for the sim and robot (robot.camera.pitch_deg=60 sim.background_gray=128)."),
     ] = None,
+    force: ForceOption = False,
 ) -> None:
     """Draw a path (forks and interference marked) beside the camera frame at its start pose."""
     from lsacpid.config import compose
@@ -392,7 +400,7 @@ def show_path(
     from lsacpid.sim.preview import path_preview
     from lsacpid.track import load_path
 
-    _check_png_out(out)
+    _check_png_out(out, force)
     track = load_path(path)
     cfg = compose(list(overrides or []))
     with Simulation(track, cfg.sim, cfg.robot) as sim:
@@ -452,6 +460,7 @@ def perceive(
     out: Annotated[
         Optional[Path], typer.Option(help="PNG to write: the frame upscaled, grown region, seed and five points drawn.")
     ] = None,
+    force: ForceOption = False,
 ) -> None:
     """Find the line in one camera frame; print the five points, e_m and c_path as JSON."""
     import dataclasses
@@ -469,7 +478,7 @@ def perceive(
     if gray is None:
         raise LsacpidError(f"cannot read image: {image}")
     if out is not None:
-        _check_png_out(out)
+        _check_png_out(out, force)
     cam = _camera_from_yaml(camera) if camera is not None else CameraConfig()
     h, w = gray.shape
     if (cam.width, cam.height) != (w, h):

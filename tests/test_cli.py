@@ -236,6 +236,26 @@ def test_binary_files_are_one_line_errors_naming_the_file(run_dir, tmp_path):
     assert (copy / "test_short_path.old1.csv").read_bytes() == junk
 
 
+def test_png_out_is_replaced_only_with_force(tmp_path):
+    """show-path and perceive --out silently replaced an existing file: now one error line and
+    the file untouched, unless --force."""
+    import cv2
+    import numpy as np
+
+    frame = tmp_path / "frame.png"
+    cv2.imwrite(str(frame), np.full((48, 64), 255, np.uint8))
+    out = tmp_path / "mine.png"
+    out.write_bytes(b"not to be lost")
+    commands = {"show-path": ["show-path", "path1"], "perceive": ["perceive", frame]}
+    assert_one_line_errors({name: ([*args, "--out", out], f"--out: {out} exists; pass --force to replace it")
+                            for name, args in commands.items()})
+    assert out.read_bytes() == b"not to be lost"
+    for name, args in commands.items():
+        out.write_bytes(b"old")
+        result = invoke(*args, "--out", out, "--force")
+        assert result.exit_code == 0 and out.read_bytes().startswith(b"\x89PNG"), (name, result.output)
+
+
 def test_console_script_with_stdout_closed(tmp_path):
     """``lsacpid show-path ... >&-``: stdout closed; the command still works, no traceback."""
     import subprocess

@@ -176,7 +176,7 @@ def test_show_path_cli(tmp_path):
     assert out.stat().st_size > 10_000 and "3 forks" in res.output
     res = CliRunner().invoke(app, ["show-path", "path3", "--out", str(tmp_path / "nope" / "p.png")])
     assert res.exit_code == 2 and "folder does not exist" in res.output
-    res = CliRunner().invoke(app, ["show-path", "nowhere", "--out", str(out)])
+    res = CliRunner().invoke(app, ["show-path", "nowhere", "--out", str(tmp_path / "other.png")])
     assert res.exit_code == 2 and "unknown path 'nowhere'" in res.output
 
 
