@@ -21,7 +21,8 @@ consume no training randomness. Resuming therefore replays exactly the episodes 
 checkpoint: ``metrics.csv`` is cut back to the checkpoint's episode (rows written after it, e.g.
 before a ``kill -9``, are dropped and re-created identically) and training continues. Only
 ``wall_s`` differs from an uninterrupted run. A resume may raise the budget (``run.episodes``,
-``run.env_steps``) but change nothing else.
+``run.env_steps``; 0 lifts that limit) but change nothing else; a changed budget below what the
+checkpoint has already trained is a ``ConfigError``.
 
 A run folder is never overwritten: training into an existing non-empty folder without
 ``resume`` is a ``ConfigError``.
@@ -61,6 +62,8 @@ TEST_COLUMNS = ("trial", "seed", "success", "fail_reason", "steps", "distance_m"
                 "mean_abs_em", "return_shaped", "return_raw")
 #: Keys a resume may change (the budget); anything else must equal the stored config.
 RESUMABLE_KEYS = ("episodes", "env_steps")
+#: The run checkpoint's counter that each budget key limits.
+_TRAINED = {"episodes": "episode", "env_steps": "env_steps"}
 # independent seed streams per purpose
 _TRAIN, _EVAL, _TEST = 0, 1, 2
 
@@ -133,9 +136,11 @@ def train(cfg: Config, run_dir: str | Path, *, resume: bool = False, progress: b
     latest = ckpt_dir / "latest.pt"
     state: dict[str, Any] | None = None
     if resume:
-        cfg = _resume_config(cfg, run_dir)
+        stored = load_run_config(run_dir)
+        cfg = _resume_config(cfg, stored, run_dir)
         if latest.exists():
             state = _read_run_checkpoint(latest)
+            _check_budget(cfg, stored, state, run_dir)
     elif run_dir.exists() and any(run_dir.iterdir()):
         raise ConfigError(f"run folder {run_dir} already exists; continue it with --resume {run_dir} "
                           "or choose another run.name")
@@ -225,10 +230,9 @@ def _metrics_row(row: dict, episode: int, env_steps: int, wall: float, rate: flo
     return csv_cells(out)
 
 
-def _resume_config(cfg: Config, run_dir: Path) -> Config:
+def _resume_config(cfg: Config, stored: Config, run_dir: Path) -> Config:
     """The stored config of ``run_dir`` with ``cfg``'s budget; ``ConfigError`` if anything else
-    differs or the folder is not a run."""
-    stored = load_run_config(run_dir)
+    differs."""
     a, b = dataclasses.asdict(stored), dataclasses.asdict(cfg)
     for key in RESUMABLE_KEYS:
         a["run"][key] = b["run"][key]
@@ -238,6 +242,17 @@ def _resume_config(cfg: Config, run_dir: Path) -> Config:
     if diff is not None:
         raise ConfigError(f"cannot change {diff} when resuming {run_dir} (only run.episodes, run.env_steps)")
     return validate(a)
+
+
+def _check_budget(cfg: Config, stored: Config, state: dict, run_dir: Path) -> None:
+    """``ConfigError`` for a budget key changed to a limit below what the checkpoint has trained:
+    it would be stored and stop the run at once. 0 (no limit by this key) is never below; an
+    unchanged key may be (``env_steps`` is checked at episode ends and overshoots)."""
+    for key in RESUMABLE_KEYS:
+        value, done = getattr(cfg.run, key), int(state[_TRAINED[key]])
+        if value != getattr(stored.run, key) and 0 < value < done:
+            raise ConfigError(f"run.{key}={value} is below what {run_dir} has already trained "
+                              f"({done} {key}); give at least {done}")
 
 
 def _first_difference(a: Any, b: Any, prefix: str = "") -> str | None:

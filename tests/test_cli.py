@@ -97,6 +97,8 @@ def test_bad_input_exits_2_with_one_line_and_leaves_runs_untouched(run_dir, tmp_
         "resume renames the run": (["train", "--resume", run_dir, "run.name=other"], "cannot change run.name"),
         "resume unknown key": (["train", "--resume", run_dir, "algo.nope=1"], "algo.nope"),
         "resume swaps a group": (["train", "--resume", run_dir, "algo=sac"], "cannot change algo when"),
+        "resume lowers the budget": (["train", "--resume", run_dir, "run.episodes=1"],
+                                     f"run.episodes=1 is below what {run_dir} has already trained (2 episodes)"),
         "missing run dir": (["test", tmp_path / "no_such_run"], "run folder not found"),
         "not a run dir": (["test", tmp_path], "no config.yaml"),
         "bad --episodes": (["test", run_dir, "--episodes", "0"], "--episodes"),

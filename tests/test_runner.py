@@ -108,6 +108,30 @@ def test_resume_may_not_change_anything_but_the_budget(run4):
         runner.train(tiny("run.episodes=6", "algo.lam=0.5"), run4, resume=True, progress=False)
 
 
+@pytest.mark.parametrize("key", runner.RESUMABLE_KEYS)
+def test_resume_refuses_a_budget_below_what_was_trained(run4, tmp_path, key):
+    """A budget lowered below the checkpoint's count was stored in config.yaml and the run
+    stopped: now a ConfigError naming the key, the value and the count, the folder untouched.
+    The count itself (nothing to do) and 0 (no limit by this key) are not below."""
+    import shutil
+
+    run_dir = tmp_path / "lowered"
+    shutil.copytree(run4, run_dir)
+    last = rows(run4 / "metrics.csv")[-1]
+    done = {"episodes": int(last["episode"]), "env_steps": int(last["env_steps"])}
+
+    def budget(**values: int) -> config.Config:
+        return tiny(*(f"run.{k}={v}" for k, v in {"episodes": 4, "env_steps": 0, **values}.items()))
+
+    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    with pytest.raises(ConfigError, match=rf"run\.{key}={done[key] - 1} is below .* \({done[key]} {key}\)"):
+        runner.train(budget(**{key: done[key] - 1}), run_dir, resume=True, progress=False)
+    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+    for ok in (budget(**{key: done[key]}), budget(episodes=0, env_steps=done["env_steps"])):
+        assert runner.train(ok, run_dir, resume=True, progress=False)["episodes"] == 4
+    assert rows(run_dir / "metrics.csv") == rows(run4 / "metrics.csv")
+
+
 def test_corrupt_checkpoint_is_rejected_and_nothing_is_touched(tmp_path):
     run_dir = tmp_path / "corrupt"
     runner.train(tiny("run.episodes=1"), run_dir, progress=False)
