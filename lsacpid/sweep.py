@@ -404,8 +404,13 @@ def _import_ray():
     return ray
 
 
-#: Seconds a TCP connect to a Ray address may take before the sweep gives up on it.
+#: Seconds a TCP connect to a Ray address (and its first reply) may take before the sweep
+#: gives up on it.
 RAY_CONNECT_TIMEOUT_S = 3.0
+# Ray's GCS and client server speak gRPC, i.e. HTTP/2: to its connection preface (and an empty
+# SETTINGS frame) an HTTP/2 server replies with a SETTINGS frame, type byte 0x04 of its header.
+_HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+_HTTP2_SETTINGS = 0x04
 
 
 def _ray_host_port(address: str) -> tuple[str, int] | None:
@@ -435,7 +440,9 @@ def _check_ray_address(address: str | None) -> None:
     connect with a short timeout tells a wrong host or port at once. ``None``/``"local"`` start
     a local instance (nothing to check); ``"auto"`` is checked through ``RAY_ADDRESS`` when that
     is set, else Ray fails fast by itself when it finds no running cluster. A port that answers
-    but is not Ray's is left to Ray.
+    but does not speak gRPC (a typo, the dashboard's 8265) would also keep Ray retrying, so the
+    first reply to an HTTP/2 preface is checked too (not with ``RAY_USE_TLS``, whose handshake
+    comes first).
     """
     shown = address
     if address == "auto":
@@ -447,8 +454,15 @@ def _check_ray_address(address: str | None) -> None:
     if target is None:
         return
     try:
-        with socket.create_connection(target, timeout=RAY_CONNECT_TIMEOUT_S):
+        with socket.create_connection(target, timeout=RAY_CONNECT_TIMEOUT_S) as conn:
+            if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
+                return
+            conn.sendall(_HTTP2_PREFACE)
+            reply = conn.recv(9)
+        if len(reply) == 9 and reply[3] == _HTTP2_SETTINGS:
             return
+        reason = ("the port answers but not as Ray does (gRPC); the address is the head's GCS port "
+                  "(6379 unless set) or ray://host:10001, not the dashboard's")
     except socket.gaierror:
         reason = f"unknown host {target[0]}"
     except TimeoutError:

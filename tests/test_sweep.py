@@ -2,10 +2,13 @@
 training runs (complete, rerun skips, a failing trial does not stop the others), then plotting
 the real runs' output."""
 
+import contextlib
 import csv
 import json
 import math
+import socket
 import sys
+import threading
 import time
 from pathlib import Path
 from types import SimpleNamespace
@@ -15,12 +18,14 @@ from typer.testing import CliRunner
 
 from lsacpid.cli import app
 from lsacpid.errors import ConfigError, LsacpidError
+from lsacpid import sweep as sweep_module
 from lsacpid.plots import plot_paths
 from lsacpid.sweep import (
     AGGREGATE_CSV,
     DONE_FILE,
     ERROR_FILE,
     TRIALS_CSV,
+    _check_ray_address,
     _ray_host_port,
     aggregate,
     default_sweep_name,
@@ -272,6 +277,44 @@ def test_ray_address_host_port(address, expected):
 def test_ray_address_with_a_bad_port_is_an_error():
     with pytest.raises(LsacpidError, match="bad Ray address 'head:abc'"):
         _ray_host_port("head:abc")
+
+
+@pytest.fixture
+def tcp_server():
+    """``serve(reply)``: a local TCP port whose connections get ``reply`` (None: silence)."""
+    servers = []
+
+    def serve(reply: bytes | None) -> int:
+        server = socket.create_server(("127.0.0.1", 0))
+        servers.append(server)
+
+        def answer() -> None:
+            with contextlib.suppress(OSError):
+                conn, _ = server.accept()
+                conn.recv(64)
+                if reply is not None:
+                    conn.sendall(reply)
+                time.sleep(1.0)
+                conn.close()
+        threading.Thread(target=answer, daemon=True).start()
+        return server.getsockname()[1]
+    yield serve
+    for server in servers:
+        server.close()
+
+
+def test_ray_address_is_checked_for_grpc(tcp_server, monkeypatch):
+    """A port that answers but is not Ray's (here an HTTP/1 server, as Ray's dashboard is) made
+    ray.init retry for many minutes; an HTTP/2 SETTINGS reply (gRPC, as Ray's GCS) passes."""
+    monkeypatch.setattr(sweep_module, "RAY_CONNECT_TIMEOUT_S", 0.5)
+    monkeypatch.delenv("RAY_USE_TLS", raising=False)
+    _check_ray_address(f"127.0.0.1:{tcp_server(bytes([0, 0, 24, 4, 0, 0, 0, 0, 0]))}")
+    port = tcp_server(b"HTTP/1.1 400 Bad Request\r\n\r\n")
+    with pytest.raises(LsacpidError, match=rf"at 127.0.0.1:{port}: the port answers but not as Ray does"):
+        _check_ray_address(f"127.0.0.1:{port}")
+    port = tcp_server(None)
+    with pytest.raises(LsacpidError, match=rf"at ray://127.0.0.1:{port}: no answer within 0.5 s"):
+        _check_ray_address(f"ray://127.0.0.1:{port}")
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
