@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -233,3 +234,18 @@ def test_resume_refuses_an_empty_or_non_mapping_config(run4, tmp_path, text):
     with pytest.raises(ConfigError, match="config.yaml: not a run config"):
         runner.train(tiny("run.episodes=5"), run_dir, resume=True, progress=False)
     assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+
+
+@pytest.mark.parametrize("model", ["model1", "model2", "model3"])
+def test_shipped_models_load_and_are_cached(tmp_path, model):
+    """models/modelN (Models 1-3 of `make tables`) still load with this code: their recorded
+    20-trial tests are reused as they are, and a new trial runs the policy."""
+    shipped = Path(__file__).resolve().parents[1] / "models" / model
+    run_dir = tmp_path / model
+    shutil.copytree(shipped, run_dir)
+    path = f"path{model[-1]}"
+    summary, csv_path, cached = runner.test_run(run_dir, path)
+    assert cached and csv_path.read_bytes() == (shipped / f"test_{path}.csv").read_bytes()
+    assert summary["trials"] == 20
+    summary, _, cached = runner.test_run(run_dir, path, episodes=1, seed=123)
+    assert not cached and summary["trials"] == 1
