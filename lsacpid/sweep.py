@@ -458,7 +458,9 @@ def _check_ray_address(address: str | None) -> None:
             if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
                 return
             conn.sendall(_HTTP2_PREFACE)
-            reply = conn.recv(9)
+            reply = b""
+            while len(reply) < 9 and (chunk := conn.recv(9 - len(reply))):  # a frame header
+                reply += chunk
         if len(reply) == 9 and reply[3] == _HTTP2_SETTINGS:
             return
         reason = ("the port answers but not as Ray does (gRPC); the address is the head's GCS port "
