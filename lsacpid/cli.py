@@ -287,7 +287,7 @@ def cross_validate(
         raise LsacpidError("--paths is empty")
     for p in path_list:  # every path, run folder and output is checked before anything is tested
         load_path(p)
-    labels = [runner.model_label(d, i + 1) for i, d in enumerate(run_dirs)]
+    labels = runner.model_labels(run_dirs)
     csv_path, md_path = _cross_validation_files(out)
     results, rows = [], []
     for label, run_dir in zip(labels, run_dirs):

@@ -358,13 +358,18 @@ def _read_test_csv(path: Path) -> list[dict] | None:
         return []  # not ours to reuse: kept as test_<path>.old<N>.csv
 
 
-def model_label(run_dir: Path, index: int) -> str:
-    """"Model i (trained on <path>)": i from a training path named path<i>, else the position."""
-    cfg = load_run_config(run_dir)
-    stem = Path(cfg.path).stem
-    digits = stem.removeprefix("path")
-    number = digits if digits.isdigit() else str(index)
-    return f"Model {number} (trained on {stem})"
+def model_labels(run_dirs: list[Path]) -> list[str]:
+    """"Model i (trained on <path>)" per run: i from a training path named path<i>, else the
+    position. Runs that would share a label (two seeds or λ values on one path) are told apart
+    by their folder names: "Model 2 [algo.lam=0__seed=1] (trained on path2)"."""
+    names = []
+    for index, run_dir in enumerate(run_dirs, start=1):
+        stem = Path(load_run_config(run_dir).path).stem
+        digits = stem.removeprefix("path")
+        names.append((f"Model {digits if digits.isdigit() else index}", stem))
+    shared = {name for name in names if names.count(name) > 1}
+    return [f"{model}{f' [{Path(d).name}]' if (model, stem) in shared else ''} (trained on {stem})"
+            for (model, stem), d in zip(names, run_dirs)]
 
 
 def cross_validation_tables(labels: list[str], paths: list[str], results: list[list[dict]]) -> str:
@@ -380,7 +385,7 @@ def cross_validation_tables(labels: list[str], paths: list[str], results: list[l
     lines += ["", "| Model | Path | Testing number | Success number |", "|---|---|---|---|"]
     for label, row in zip(labels, results):
         for n, r in zip(names, row):
-            lines.append(f"| {label.split(' (')[0]} | {n} | {r['trials']} | {r['successes']} |")
+            lines.append(f"| {label.rsplit(' (trained on ', 1)[0]} | {n} | {r['trials']} | {r['successes']} |")
     return "\n".join(lines) + "\n"
 
 

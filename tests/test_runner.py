@@ -249,3 +249,19 @@ def test_shipped_models_load_and_are_cached(tmp_path, model):
     assert summary["trials"] == 20
     summary, _, cached = runner.test_run(run_dir, path, episodes=1, seed=123)
     assert not cached and summary["trials"] == 1
+
+
+def test_model_labels_tell_runs_on_one_path_apart(tmp_path, run4):
+    """Two seeds trained on one path were both "Model 2 (trained on path2)" in the tables."""
+    runs = []
+    for name, path in (("a", "path1"), ("b", "path2"), ("c", "path2")):
+        (tmp_path / name).mkdir()
+        text = (run4 / "config.yaml").read_text().replace(f"path: {FIXTURE}", f"path: {path}")
+        (tmp_path / name / "config.yaml").write_text(text)
+        runs.append(tmp_path / name)
+    assert runner.model_labels(runs) == ["Model 1 (trained on path1)", "Model 2 [b] (trained on path2)",
+                                         "Model 2 [c] (trained on path2)"]
+    assert runner.model_labels([run4]) == ["Model 1 (trained on short_path)"]
+    table = runner.cross_validation_tables(runner.model_labels(runs[1:]), ["path2"],
+                                           [[{"successes": 1, "trials": 1, "success_rate": 1.0}]] * 2)
+    assert "| Model 2 [b] | path2 | 1 | 1 |" in table and "| Model 2 [c] | path2 | 1 | 1 |" in table
