@@ -209,8 +209,16 @@ class MeanCI(NamedTuple):
         return 0.5 * (self.high - self.low)
 
 
-def mean_ci(values: np.ndarray, confidence: float = 0.95) -> MeanCI:
-    """Mean and t-distribution confidence interval of the non-NaN ``values``.
+#: The possible range of each per-trial statistic: a confidence interval is clipped to it (two
+#: seeds' t-interval of a convergence episode reaches far below episode 1).
+STAT_BOUNDS = {"convergence_episode": (1.0, math.inf), "final_success_rate": (0.0, 1.0),
+               "steps_per_lap": (0.0, math.inf)}
+
+
+def mean_ci(values: np.ndarray, confidence: float = 0.95,
+            bounds: tuple[float, float] = (-math.inf, math.inf)) -> MeanCI:
+    """Mean and t-distribution confidence interval of the non-NaN ``values``, the interval
+    clipped to ``bounds`` (the values' possible range).
 
     With one value the interval is undefined (NaN bounds); with none, everything is NaN.
     """
@@ -223,7 +231,7 @@ def mean_ci(values: np.ndarray, confidence: float = 0.95) -> MeanCI:
     if n == 1:
         return MeanCI(mean, math.nan, math.nan, 1)
     half = t_quantile(0.5 + confidence / 2.0, n - 1) * float(x.std(ddof=1)) / math.sqrt(n)
-    return MeanCI(mean, mean - half, mean + half, n)
+    return MeanCI(mean, max(mean - half, bounds[0]), min(mean + half, bounds[1]), n)
 
 
 def read_metrics_csv(path: str | Path) -> dict[str, np.ndarray]:

@@ -35,6 +35,7 @@ from matplotlib.ticker import MaxNLocator
 
 from lsacpid.errors import LsacpidError
 from lsacpid.metrics import (
+    STAT_BOUNDS,
     SUCCESS_WINDOW,
     convergence_episode,
     final_steps_per_lap,
@@ -213,11 +214,13 @@ def _seed_stats(curves: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, n
         return np.nanmean(stack, 0), np.nanmin(stack, 0), np.nanmax(stack, 0)
 
 
-def _per_group_points(ax: Axes, labels: Sequence[str], values: Sequence[Sequence[float]], title: str) -> None:
-    """Each seed as a grey dot, the mean with its 95 % CI as an error bar, one column per group."""
+def _per_group_points(ax: Axes, labels: Sequence[str], values: Sequence[Sequence[float]], title: str,
+                      bounds: tuple[float, float]) -> None:
+    """Each seed as a grey dot, the mean with its 95 % CI (clipped to ``bounds``) as an error
+    bar, one column per group."""
     for i, vals in enumerate(values):
         ax.scatter(np.full(len(vals), i), vals, color="0.6", s=12, zorder=2)
-        ci = mean_ci(np.asarray(vals, dtype=float))
+        ci = mean_ci(np.asarray(vals, dtype=float), bounds=bounds)
         if ci.n:
             err = None if math.isnan(ci.half_width) else [[ci.mean - ci.low], [ci.high - ci.mean]]
             ax.errorbar([i], [ci.mean], yerr=err, fmt="o", color=f"C{i % 10}", capsize=4, zorder=3)
@@ -254,8 +257,8 @@ def plot_sweep(sweep_dir: str | Path, out_dir: str | Path | None = None, smooth:
     laps = [[r.steps_per_lap for r in runs] for runs in groups.values()]
     fig = Figure(figsize=(10, 3.8))
     axes = fig.subplots(1, 2)
-    for ax, values, title in zip(axes, (convergence, laps), ("convergence episode", "steps per lap")):
-        _per_group_points(ax, list(groups), values, title)
+    for ax, values, stat in zip(axes, (convergence, laps), ("convergence_episode", "steps_per_lap")):
+        _per_group_points(ax, list(groups), values, stat.replace("_", " "), STAT_BOUNDS[stat])
     written += _save(fig, out, "lambda_convergence")
     return written
 

@@ -54,6 +54,7 @@ import yaml
 from lsacpid.errors import ConfigError, LsacpidError
 from lsacpid.fileio import atomic_write_text, read_text, write_csv
 from lsacpid.metrics import (
+    STAT_BOUNDS,
     SUCCESS_WINDOW,
     convergence_episode,
     final_steps_per_lap,
@@ -610,7 +611,7 @@ def aggregate(results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         row["n_failed"] = len(members) - len(ok)
         row["n_converged"] = sum(not math.isnan(r["convergence_episode"]) for r in ok)
         for stat in TRIAL_STATS:
-            ci = mean_ci(np.array([r[stat] for r in ok], dtype=float))
+            ci = mean_ci(np.array([r[stat] for r in ok], dtype=float), bounds=STAT_BOUNDS[stat])
             row[f"{stat}_mean"] = ci.mean
             row[f"{stat}_ci_low"] = ci.low
             row[f"{stat}_ci_high"] = ci.high

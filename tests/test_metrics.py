@@ -8,6 +8,7 @@ import pytest
 from lsacpid.errors import LsacpidError
 from lsacpid.metrics import (
     METRICS_COLUMNS,
+    STAT_BOUNDS,
     convergence_episode,
     ema,
     final_steps_per_lap,
@@ -142,3 +143,11 @@ def test_read_metrics_csv_bad_input(tmp_path):
     garbled.write_text("episode,success,steps\n1,1,abc\n")
     with pytest.raises(LsacpidError, match="'steps'"):
         read_metrics_csv(garbled)
+
+
+def test_mean_ci_is_clipped_to_the_possible_range():
+    """Two seeds converging at episodes 1 and 127 gave a 95 % CI from episode -736."""
+    ci = mean_ci([1.0, 127.0], bounds=STAT_BOUNDS["convergence_episode"])
+    assert ci.mean == 64.0 and ci.low == 1.0 and ci.high == pytest.approx(64.0 + 12.706 * 63.0, rel=1e-3)
+    rate = mean_ci([0.9, 1.0], bounds=STAT_BOUNDS["final_success_rate"])
+    assert rate.high == 1.0 and 0.0 <= rate.low < 0.95
