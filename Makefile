@@ -32,7 +32,8 @@ demo: install
 
 # The paper's Tables 2 and 3 in one command: Models 1-3 (the default algo, seed 0) trained on
 # paths 1-3 by one sweep (two at a time; a rerun skips finished models and resumes an
-# interrupted one), then every model tested on every path (TABLES_TRIALS seeded trials each):
+# interrupted one), then every model tested on every path (TABLES_TRIALS seeded trials each,
+# two tests at a time):
 # TABLES_OUT.csv / TABLES_OUT.md. About 45 min on two cores (docs/BENCHMARKS.md).
 TABLES_EPISODES ?= 200
 TABLES_TRIALS   ?= 20
@@ -43,7 +44,7 @@ tables: install
 	$(VENV)/bin/lsacpid sweep-lambda path=path1,path2,path3 run.episodes=$(TABLES_EPISODES) --seeds 1 \
 		--workers $(TABLES_WORKERS) --root $(patsubst %/,%,$(dir $(TABLES_DIR))) --name $(notdir $(TABLES_DIR))
 	$(VENV)/bin/lsacpid cross-validate $(foreach i,1 2 3,$(TABLES_DIR)/path=path$(i)__seed=0) \
-		--paths path1,path2,path3 --episodes $(TABLES_TRIALS) --out $(TABLES_OUT)
+		--paths path1,path2,path3 --episodes $(TABLES_TRIALS) --workers $(TABLES_WORKERS) --out $(TABLES_OUT)
 
 bench: install
 	for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -274,6 +274,7 @@ def cross_validate(
     episodes: Annotated[int, typer.Option(help="Trials per model and path.")] = 20,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the trials.")] = 0,
     out: Annotated[Path, typer.Option(help="Output stem: writes OUT.csv and OUT.md.")] = Path("runs/cross_validation"),
+    workers: Annotated[int, typer.Option(min=1, help="Tests run in parallel (local processes).")] = 1,
 ) -> None:
     """Test every model on every path: the success-rate matrix of the paper's Tables 2-3.
 
@@ -289,11 +290,13 @@ def cross_validate(
         load_path(p)
     labels = runner.model_labels(run_dirs)
     csv_path, md_path = _cross_validation_files(out)
+    jobs = [(run_dir, p) for run_dir in run_dirs for p in path_list]
+    summaries = runner.test_runs(jobs, episodes, seed, workers)
     results, rows = [], []
     for label, run_dir in zip(labels, run_dirs):
         row = []
         for p in path_list:
-            summary, _, _ = runner.test_run(run_dir, p, episodes, seed)
+            summary = next(summaries)
             typer.echo(f"{label}, " + _summary_line(Path(p).stem, summary))
             row.append(summary)
             rows.append({"model": label, "run_dir": str(run_dir), "path": Path(p).stem, **summary})

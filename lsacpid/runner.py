@@ -41,6 +41,8 @@ import hashlib
 import itertools
 import math
 import time
+from collections.abc import Iterator
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
@@ -53,6 +55,7 @@ from lsacpid.env import LineFollowEnv
 from lsacpid.errors import CheckpointError, ConfigError, LsacpidError
 from lsacpid.fileio import atomic_open, atomic_write_text, csv_cells, csv_reader, flush_to_disk, write_csv
 from lsacpid.metrics import METRICS_COLUMNS, convergence_episode, final_success_rate
+from lsacpid.pool import local_pool
 from lsacpid.track import resolve_path_file
 
 RUN_FORMAT = "lsacpid-run-1"
@@ -339,6 +342,32 @@ def test_run(run_dir: str | Path, path: str | None = None, episodes: int = 20,
         out.rename(out.with_suffix(f".old{n}.csv"))
     write_csv(out, TEST_COLUMNS + ("model", "path_sha"), rows)
     return summarize(rows), out, False
+
+
+def test_runs(jobs: list[tuple[Path, str]], episodes: int, seed: int, workers: int = 1) -> Iterator[dict]:
+    """``test_run`` of each (run folder, path) job; yields the summaries in job order.
+
+    With ``workers`` > 1 the tests run on a local process pool (each worker one torch thread
+    per the tested run's config), every distinct job once: a job given twice would otherwise
+    race for its test CSV.
+    """
+    if workers <= 1:
+        for run_dir, path in jobs:
+            yield test_run(run_dir, path, episodes, seed)[0]
+        return
+    keys = [(Path(run_dir).resolve(), path) for run_dir, path in jobs]
+    with local_pool(min(workers, len(set(keys)))) as pool:
+        futures = {key: pool.submit(test_run, key[0], key[1], episodes, seed) for key in dict.fromkeys(keys)}
+        try:
+            for key in keys:
+                try:
+                    yield futures[key].result()[0]
+                except BrokenProcessPool:
+                    raise LsacpidError(f"the worker testing {key[0]} on {key[1]} died (crash or out of memory)") from None
+        except BaseException:
+            for fut in futures.values():
+                fut.cancel()
+            raise
 
 
 def path_digest(path: str) -> str:

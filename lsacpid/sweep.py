@@ -36,15 +36,12 @@ import json
 import math
 import os
 import re
-import signal
 import socket
-import sys
 import traceback
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +59,7 @@ from lsacpid.metrics import (
     mean_ci,
     read_metrics_csv,
 )
+from lsacpid.pool import local_pool
 
 SWEEP_FILE = "sweep.yaml"
 DONE_FILE = "DONE.json"
@@ -364,10 +362,10 @@ def _prepare(trial: Trial) -> bool:
 
 
 def _run_local(jobs: Sequence[tuple[Trial, bool]], workers: int) -> Iterator[dict[str, Any]]:
-    """Run the jobs on a spawn-context process pool; yield results as they complete."""
-    ctx = get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_die_with_parent,
-                             initargs=(os.getpid(),)) as pool:
+    """Run the jobs on a local process pool (``lsacpid.pool``: the workers die with the driver,
+    and an interrupted trial resumes from its checkpoint on the rerun); yield results as they
+    complete."""
+    with local_pool(workers) as pool:
         futures = {pool.submit(run_trial, t, resume): t for t, resume in jobs}
         try:
             for fut in as_completed(futures):
@@ -381,20 +379,6 @@ def _run_local(jobs: Sequence[tuple[Trial, bool]], workers: int) -> Iterator[dic
             for fut in futures:
                 fut.cancel()
             raise
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """Pool-worker initializer: on Linux, have the kernel SIGTERM this worker when the sweep's
-    driver dies (after a kill -9 of the driver its workers would otherwise go on training, and a
-    rerun would start the same trials: two processes writing one run folder). The interrupted
-    trial resumes from its checkpoint on the rerun. Elsewhere nothing is done."""
-    if not sys.platform.startswith("linux"):
-        return
-    import ctypes
-
-    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
-    if os.getppid() != parent_pid:  # the driver died before the request was in place
-        os._exit(1)
 
 
 def _import_ray():

@@ -70,6 +70,24 @@ def test_train_test_cross_validate(run_dir, tmp_path):
     assert table[0]["success_rate"] == table[2]["success_rate"]  # the same model, the same trials
 
 
+def test_cross_validate_in_parallel_gives_the_serial_tables(run_dir, tmp_path):
+    """--workers 2 runs the tests on a process pool: the same rows, in the same order; a run
+    given twice is tested once (two workers would race for its test CSV)."""
+    tables = {}
+    for workers in ("1", "2"):
+        copies = [tmp_path / f"w{workers}_{i}" for i in (1, 2)]
+        for copy in copies:
+            shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("test_*.csv"))
+        out = tmp_path / f"xv{workers}"
+        result = invoke("cross-validate", *copies, copies[0], "--paths", f"{FIXTURE},path1", "--episodes", "2",
+                        "--workers", workers, "--out", out)
+        assert result.exit_code == 0, result.output
+        with open(out.with_suffix(".csv"), newline="") as f:
+            tables[workers] = [{k: v for k, v in r.items() if k not in ("model", "run_dir")} for r in csv.DictReader(f)]
+        assert not list(copies[0].glob("test_*.old*.csv"))
+    assert len(tables["2"]) == 6 and tables["2"] == tables["1"]
+
+
 def test_bad_input_exits_2_with_one_line_and_leaves_runs_untouched(run_dir, tmp_path):
     before = snapshot(run_dir)
     user = tmp_path / "user_configs"
