@@ -7,17 +7,28 @@ go on writing the run folders that a rerun resumes or reads.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
 
-def local_pool(workers: int) -> ProcessPoolExecutor:
-    """A spawn-context pool of ``workers`` processes that die with this one."""
-    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+@contextlib.contextmanager
+def local_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """A spawn-context pool of ``workers`` processes that die with this one. Leaving the block
+    by an exception (Ctrl-C, an error, a consumer closing a generator) cancels the jobs not yet
+    started, then waits for the running ones."""
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
                                initializer=_die_with_parent, initargs=(os.getpid(),))
+    try:
+        yield pool
+    except BaseException:
+        pool.shutdown(cancel_futures=True)
+        raise
+    pool.shutdown()
 
 
 def _die_with_parent(parent_pid: int) -> None:

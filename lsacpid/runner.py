@@ -356,18 +356,14 @@ def test_runs(jobs: list[tuple[Path, str]], episodes: int, seed: int, workers: i
             yield test_run(run_dir, path, episodes, seed)[0]
         return
     keys = [(Path(run_dir).resolve(), path) for run_dir, path in jobs]
-    with local_pool(min(workers, len(set(keys)))) as pool:
-        futures = {key: pool.submit(test_run, key[0], key[1], episodes, seed) for key in dict.fromkeys(keys)}
-        try:
-            for key in keys:
-                try:
-                    yield futures[key].result()[0]
-                except BrokenProcessPool:
-                    raise LsacpidError(f"the worker testing {key[0]} on {key[1]} died (crash or out of memory)") from None
-        except BaseException:
-            for fut in futures.values():
-                fut.cancel()
-            raise
+    distinct = list(dict.fromkeys(keys))
+    with local_pool(min(workers, len(distinct))) as pool:
+        futures = {key: pool.submit(test_run, key[0], key[1], episodes, seed) for key in distinct}
+        for key in keys:
+            try:
+                yield futures[key].result()[0]
+            except BrokenProcessPool:
+                raise LsacpidError(f"the worker testing {key[0]} on {key[1]} died (crash or out of memory)") from None
 
 
 def path_digest(path: str) -> str:

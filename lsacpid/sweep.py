@@ -367,18 +367,13 @@ def _run_local(jobs: Sequence[tuple[Trial, bool]], workers: int) -> Iterator[dic
     complete."""
     with local_pool(workers) as pool:
         futures = {pool.submit(run_trial, t, resume): t for t, resume in jobs}
-        try:
-            for fut in as_completed(futures):
-                try:
-                    yield fut.result()
-                except BrokenProcessPool:
-                    yield _failed_result(futures[fut], "worker process died (crash or out of memory)")
-                except Exception as exc:  # run_trial never raises; this is the pool failing
-                    yield _failed_result(futures[fut], f"worker failed: {type(exc).__name__}: {exc}")
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            raise
+        for fut in as_completed(futures):
+            try:
+                yield fut.result()
+            except BrokenProcessPool:
+                yield _failed_result(futures[fut], "worker process died (crash or out of memory)")
+            except Exception as exc:  # run_trial never raises; this is the pool failing
+                yield _failed_result(futures[fut], f"worker failed: {type(exc).__name__}: {exc}")
 
 
 def _import_ray():
