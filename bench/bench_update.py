@@ -120,15 +120,13 @@ def rate(step, n: int) -> float:
     return n / (time.process_time() - t0)
 
 
-def compare(hidden: int, rounds: int, per_round: int, extra: dict | None = None,
-            plain: dict | None = None) -> dict[str, float]:
-    """Median updates/s of each contender over interleaved rounds: ours, SB3, ours with the
-    config changes of ``extra`` and the ready-made step functions of ``plain``."""
+def compare(hidden: int, rounds: int, per_round: int, variants: dict | None = None) -> dict[str, float]:
+    """Median updates/s of each contender over interleaved rounds: ours, SB3, and each of
+    ``variants`` (name -> a function of the transitions that returns a step function)."""
     data = random_transitions(5000)
     steps = {"ours": make_ours(hidden, data), "sb3": make_sb3(hidden, data)}
-    for name, cfg_kw in (extra or {}).items():
-        steps[name] = make_ours(hidden, data, **cfg_kw)
-    steps.update(plain or {})
+    for name, make in (variants or {}).items():
+        steps[name] = make(data)
     for step in steps.values():  # warm-up: allocator, caches, lazy initialisation
         rate(step, 5)
     samples = {name: [] for name in steps}
@@ -150,8 +148,11 @@ def main() -> None:
         r = compare(hidden, max(3, a.rounds // 2), a.per_round)
         print(f"width {hidden:3d}: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
               f"ratio {r['ours'] / r['sb3']:.2f}")
-    r = compare(256, a.rounds, a.per_round, extra={"ours_bf16": {"cpu_matmul": "bf16"}},
-                plain={"floor": float32_floor(256), "sb3_bf16": make_sb3(256, random_transitions(5000), "bf16")})
+    r = compare(256, a.rounds, a.per_round, variants={
+        "ours_bf16": lambda data: make_ours(256, data, cpu_matmul="bf16"),
+        "sb3_bf16": lambda data: make_sb3(256, data, "bf16"),
+        "floor": lambda data: float32_floor(256),
+    })
     print(f"width 256: ours {r['ours']:7.1f} upd/s   sb3 {r['sb3']:7.1f} upd/s   "
           f"ours with cpu_matmul=bf16 {r['ours_bf16']:7.1f} upd/s (ratio {r['ours_bf16'] / r['sb3']:.2f})")
     print(f"bf16 products in both: ours {r['ours_bf16']:7.1f} upd/s   sb3 {r['sb3_bf16']:7.1f} upd/s   "
