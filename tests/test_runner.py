@@ -32,6 +32,11 @@ def rows(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+def contents(folder: Path) -> dict[Path, bytes]:
+    """Every file below ``folder`` and its bytes: to show that a refused call changed nothing."""
+    return {p: p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
 def without_wall(table: list[dict]) -> list[dict]:
     return [{k: v for k, v in r.items() if k != "wall_s"} for r in table]
 
@@ -114,8 +119,6 @@ def test_resume_refuses_a_budget_below_what_was_trained(run4, tmp_path, key):
     """A budget lowered below the checkpoint's count was stored in config.yaml and the run
     stopped: now a ConfigError naming the key, the value and the count, the folder untouched.
     The count itself (nothing to do) and 0 (no limit by this key) are not below."""
-    import shutil
-
     run_dir = tmp_path / "lowered"
     shutil.copytree(run4, run_dir)
     last = rows(run4 / "metrics.csv")[-1]
@@ -124,10 +127,10 @@ def test_resume_refuses_a_budget_below_what_was_trained(run4, tmp_path, key):
     def budget(**values: int) -> config.Config:
         return tiny(*(f"run.{k}={v}" for k, v in {"episodes": 4, "env_steps": 0, **values}.items()))
 
-    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    before = contents(run_dir)
     with pytest.raises(ConfigError, match=rf"run\.{key}={done[key] - 1} is below .* \({done[key]} {key}\)"):
         runner.train(budget(**{key: done[key] - 1}), run_dir, resume=True, progress=False)
-    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+    assert contents(run_dir) == before
     for ok in (budget(**{key: done[key]}), budget(episodes=0, env_steps=done["env_steps"])):
         assert runner.train(ok, run_dir, resume=True, progress=False)["episodes"] == 4
     assert rows(run_dir / "metrics.csv") == rows(run4 / "metrics.csv")
@@ -137,10 +140,10 @@ def test_corrupt_checkpoint_is_rejected_and_nothing_is_touched(tmp_path):
     run_dir = tmp_path / "corrupt"
     runner.train(tiny("run.episodes=1"), run_dir, progress=False)
     (run_dir / "checkpoints" / "latest.pt").write_bytes(b"not a checkpoint")
-    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    before = contents(run_dir)
     with pytest.raises(CheckpointError, match="latest.pt"):
         runner.train(tiny("run.episodes=2"), run_dir, resume=True, progress=False)
-    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+    assert contents(run_dir) == before
 
 
 def test_test_run_is_deterministic_and_cached(run4):
@@ -171,8 +174,6 @@ def test_test_run_reuses_a_test_only_on_the_same_path_file(run4, tmp_path):
 
 def test_resume_rejects_a_corrupt_or_foreign_latest_checkpoint(run4, tmp_path):
     """A damaged latest.pt, or an agent checkpoint in its place, is a one-line CheckpointError."""
-    import shutil
-
     broken = tmp_path / "broken"
     shutil.copytree(run4, broken)
     latest = broken / "checkpoints" / "latest.pt"
@@ -204,36 +205,32 @@ def test_train_and_test_use_the_runs_torch_threads(tmp_path):
 def test_resume_refuses_a_metrics_csv_it_did_not_write(run4, tmp_path):
     """A metrics.csv without its header (a KeyError before) or with a column of someone else's
     (a ValueError) is a ConfigError, and nothing in the folder changes."""
-    import shutil
-
     for name, edit in [("no_header", lambda lines: lines[1:]),
                        ("extra_column", lambda lines: [lines[0] + ",note"] + [x + ",kept" for x in lines[1:]])]:
         run_dir = tmp_path / name
         shutil.copytree(run4, run_dir)
         metrics = run_dir / "metrics.csv"
         metrics.write_text("\n".join(edit(metrics.read_text().splitlines())) + "\n")
-        before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+        before = contents(run_dir)
         with pytest.raises(ConfigError, match="metrics.csv: not the columns"):
             runner.train(tiny("run.episodes=5"), run_dir, resume=True, progress=False)
-        assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before, name
+        assert contents(run_dir) == before, name
 
 
 @pytest.mark.parametrize("text", ["", "- 1\n", "5\n"])
 def test_resume_refuses_an_empty_or_non_mapping_config(run4, tmp_path, text):
     """An empty config.yaml was read as the default config: with no latest.pt, resume started
     a default run (path1, 200 episodes) there and emptied metrics.csv."""
-    import shutil
-
     run_dir = tmp_path / "blank"
     shutil.copytree(run4, run_dir)
     (run_dir / "config.yaml").write_text(text)
     (run_dir / "checkpoints" / "latest.pt").unlink()
-    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    before = contents(run_dir)
     with pytest.raises(ConfigError, match="config.yaml: not a run config"):
         config.load_run_config(run_dir)
     with pytest.raises(ConfigError, match="config.yaml: not a run config"):
         runner.train(tiny("run.episodes=5"), run_dir, resume=True, progress=False)
-    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+    assert contents(run_dir) == before
 
 
 @pytest.mark.parametrize("model", ["model1", "model2", "model3"])
