@@ -33,8 +33,8 @@ demo: install
 # The paper's Tables 2 and 3 in one command: Models 1-3 (the default algo, seed 0) trained on
 # paths 1-3 by one sweep (two at a time; a rerun skips finished models and resumes an
 # interrupted one), then every model tested on every path (TABLES_TRIALS seeded trials each,
-# two tests at a time):
-# TABLES_OUT.csv / TABLES_OUT.md. About 45 min on two cores (docs/BENCHMARKS.md).
+# two tests at a time): TABLES_OUT.csv / TABLES_OUT.md. About 30 min on two cores
+# (docs/BENCHMARKS.md).
 TABLES_EPISODES ?= 200
 TABLES_TRIALS   ?= 20
 TABLES_WORKERS  ?= 2
