@@ -71,28 +71,30 @@ real-tables: install
 
 # The whole study in one command (issue 15), into PAPER_DIR, resumable (each step skips what is
 # finished and resumes what was interrupted: sweeps by their markers, tests by their caches):
-#  1. the lambda study: sweep-lambda algo.lam=0,0.35,1,1.5 path=path2, PAPER_SEEDS seeds;
+#  1. the lambda study: sweep-lambda algo.lam=0,0.35,1,1.5 path=path2, PAPER_SEEDS seeds,
+#     PAPER_EPISODES episodes each (200: the issue's budget, about 2 h on 2 cores);
 #  2. the ablation: lambda = 1 with r_{t-1} in the observation (env.obs_prev_reward=true);
 #  3. SB3's SAC (lsacpid train-sb3) on the same env, config (lambda = 1, as LSAC), budget and seeds;
-#  4. Models 1-3 over PAPER_MODEL_SEEDS seeds tested on every path (make tables: Tables 2-3);
-#  5. Tables 4-5 (lsacpid real-tables, as make real-tables runs it) on the lambda study's
-#     seed-0 models of lambda = 1 and 0, which are make real-tables' two trainings;
+#  4. Models 1-3 over PAPER_MODEL_SEEDS seeds of PAPER_MODEL_EPISODES episodes (400, the shipped
+#     models' budget: seed 0 is the shipped model) tested on every path (make tables: Tables 2-3);
+#  5. Tables 4-5 (make real-tables: LSAC-PID and SAC-PID Model 2 of PAPER_MODEL_EPISODES, seed 0);
 #  6. the fixed-gain PID (lsacpid baseline --load PAPER_GAINS) on paths 1-3;
 #  7. the six gains along one test lap of Model 2 (lsacpid plot-gains: the lambda study's seed-0
 #     LSAC and SAC, SB3's seed 0 and the fixed PID on path 2);
 #  8. lsacpid report: PAPER_OUT (default PAPER_DIR/RESULTS.md) and its figures beside it.
-# Cost (projected from docs/BENCHMARKS.md) and details: docs/paper_study.md.
-PAPER_SEEDS       ?= 5
-PAPER_MODEL_SEEDS ?= 3
-PAPER_EPISODES    ?= $(TABLES_EPISODES)
-PAPER_TRIALS      ?= 20
-PAPER_REAL_TRIALS ?= 10
-PAPER_WORKERS     ?= 2
-PAPER_DIR         ?= runs/paper
-PAPER_GAINS       ?= $(REAL_GAINS)
-PAPER_OUT         ?= $(PAPER_DIR)/RESULTS.md
-LSACPID           := $(VENV)/bin/lsacpid
-PAPER_SWEEP       := run.episodes=$(PAPER_EPISODES) --seeds $(PAPER_SEEDS) --workers $(PAPER_WORKERS) --root $(PAPER_DIR)
+# Cost (measured) and details: docs/paper_study.md.
+PAPER_SEEDS          ?= 5
+PAPER_MODEL_SEEDS    ?= 3
+PAPER_EPISODES       ?= 200
+PAPER_MODEL_EPISODES ?= $(TABLES_EPISODES)
+PAPER_TRIALS         ?= 20
+PAPER_REAL_TRIALS    ?= 10
+PAPER_WORKERS        ?= 2
+PAPER_DIR            ?= runs/paper
+PAPER_GAINS          ?= $(REAL_GAINS)
+PAPER_OUT            ?= $(PAPER_DIR)/RESULTS.md
+LSACPID              := $(VENV)/bin/lsacpid
+PAPER_SWEEP          := run.episodes=$(PAPER_EPISODES) --seeds $(PAPER_SEEDS) --workers $(PAPER_WORKERS) --root $(PAPER_DIR)
 paper: install
 	mkdir -p $(PAPER_DIR)
 	$(LSACPID) sweep-lambda algo.lam=0,0.35,1,1.5 path=path2 $(PAPER_SWEEP) --name lambda
@@ -101,17 +103,16 @@ paper: install
 		if [ -f $(PAPER_DIR)/sb3/seed{}/config.yaml ]; then $(LSACPID) train-sb3 --resume $(PAPER_DIR)/sb3/seed{} --no-progress; \
 		else $(LSACPID) train-sb3 path=path2 algo.lam=1 seed={} run.episodes=$(PAPER_EPISODES) run.out_dir=$(PAPER_DIR)/sb3 \
 			run.name=seed{} --no-progress; fi'
-	$(MAKE) --no-print-directory tables TABLES_SEEDS=$(PAPER_MODEL_SEEDS) TABLES_EPISODES=$(PAPER_EPISODES) \
+	$(MAKE) --no-print-directory tables TABLES_SEEDS=$(PAPER_MODEL_SEEDS) TABLES_EPISODES=$(PAPER_MODEL_EPISODES) \
 		TABLES_TRIALS=$(PAPER_TRIALS) TABLES_WORKERS=$(PAPER_WORKERS) TABLES_DIR=$(PAPER_DIR)/tables
-	$(LSACPID) real-tables $(PAPER_DIR)/lambda/algo.lam=1__seed=0 $(PAPER_DIR)/lambda/algo.lam=0__seed=0 \
-		--baseline-gains $(PAPER_GAINS) --trials $(PAPER_REAL_TRIALS) --workers $(PAPER_WORKERS) \
-		--out $(PAPER_DIR)/real_tables
+	$(MAKE) --no-print-directory real-tables REAL_EPISODES=$(PAPER_MODEL_EPISODES) REAL_TRIALS=$(PAPER_REAL_TRIALS) \
+		REAL_WORKERS=$(PAPER_WORKERS) REAL_GAINS=$(PAPER_GAINS) REAL_DIR=$(PAPER_DIR)/real REAL_OUT=$(PAPER_DIR)/real_tables
 	test -f $(PAPER_DIR)/baseline.csv || $(LSACPID) baseline path1,path2,path3 --load $(PAPER_GAINS) \
 		--episodes $(PAPER_TRIALS) --csv $(PAPER_DIR)/baseline.csv
 	test -f $(PAPER_DIR)/gains.png || $(LSACPID) plot-gains $(PAPER_DIR)/lambda/algo.lam=1__seed=0 \
 		$(PAPER_DIR)/lambda/algo.lam=0__seed=0 $(PAPER_DIR)/sb3/seed0 --path path2 --baseline-gains $(PAPER_GAINS) \
 		--out $(PAPER_DIR)/gains.png
-	$(LSACPID) report $(PAPER_DIR)/lambda $(PAPER_DIR)/obs_prev_reward $(PAPER_DIR)/sb3 $(PAPER_DIR)/tables \
+	$(LSACPID) report $(PAPER_DIR)/lambda $(PAPER_DIR)/obs_prev_reward $(PAPER_DIR)/sb3 $(PAPER_DIR)/tables $(PAPER_DIR)/real \
 		$(PAPER_DIR)/tables/tables.csv $(PAPER_DIR)/baseline.csv $(PAPER_DIR)/real_tables.csv \
 		$(PAPER_DIR)/real_tables_tracking_error.png $(PAPER_DIR)/gains.png --out $(PAPER_OUT) --force
 

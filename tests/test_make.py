@@ -72,11 +72,12 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     stamp.touch()
     paper = tmp_path / "paper"
     args = ["make", "-s", "paper", f"VENV={Path(sys.executable).parent.parent}", f"STAMP={stamp}", "PAPER_SEEDS=1",
-            "PAPER_MODEL_SEEDS=1", "PAPER_EPISODES=1", "PAPER_TRIALS=1", "PAPER_REAL_TRIALS=1", f"PAPER_DIR={paper}"]
+            "PAPER_MODEL_SEEDS=1", "PAPER_EPISODES=1", "PAPER_MODEL_EPISODES=1", "PAPER_TRIALS=1", "PAPER_REAL_TRIALS=1", f"PAPER_DIR={paper}"]
     done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=1800)  # ~3 min idle, 15 at load 14
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     sweeps = {"lambda": [f"algo.lam={lam}__seed=0" for lam in ("0", "0.35", "1", "1.5")],
-              "obs_prev_reward": ["seed=0"], "tables": [f"path=path{i}__seed=0" for i in (1, 2, 3)]}
+              "obs_prev_reward": ["seed=0"], "tables": [f"path=path{i}__seed=0" for i in (1, 2, 3)],
+              "real": ["algo.lam=1__seed=0", "algo.lam=0__seed=0"]}
     for name, trials in sweeps.items():
         for trial in trials:
             assert (paper / name / trial / "DONE.json").is_file(), (name, trial)
@@ -86,7 +87,7 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     text = (paper / "RESULTS.md").read_text()
     assert (paper / "sb3" / "seed0" / "sb3.json").is_file()  # SB3's SAC, the same seed and budget
     for heading in ("## Training over seeds", "## LSAC-PID vs SAC-PID (lambda)", "## Tables 2 and 3",
-                    "## Tables 4 and 5", "## Compute", "- trainings: 9 "):
+                    "## Tables 4 and 5", "## Compute", "- trainings: 11 "):
         assert heading in text, heading
     assert "| lambda: λ=1 | path2 | 1 | " in text and "| obs_prev_reward | path2 | 1 |" in text
     assert "| sb3 | path2 | 1 |" in text
