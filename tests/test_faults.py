@@ -50,10 +50,16 @@ def holder_pid(folder: Path) -> int | None:
     return int(fields["pid"]) if "pid" in fields else None
 
 
-def start_train(*args: str, niceness: int = 0) -> subprocess.Popen:
-    """``lsacpid train ARGS`` in a child process, ``niceness`` added to its nice value."""
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def start_train(*args: str) -> subprocess.Popen:
+    """``lsacpid train ARGS`` in a child process, with SIGINT's default disposition: a test suite
+    started in the background by a non-interactive shell (``make test &``) has SIGINT ignored,
+    its children inherit that, and train rightly leaves an ignored SIGINT ignored."""
     return subprocess.Popen([*CLI, "train", *args, "--no-progress"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=lambda: os.nice(niceness))
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
 
 
 # ---------------------------------------------------------------- locks
@@ -199,11 +205,9 @@ def test_a_signal_stops_train_with_a_checkpoint_and_resume_is_exact(tmp_path, ru
     (Ctrl-C) mid-run: one line, exit 128 + signal, a checkpoint at the episode it stopped at;
     the resumed run's metrics and evaluations equal an uninterrupted run's (but wall_s)."""
     run_dir = tmp_path / "stopped"
-    # checkpoint_every=100: only the stop (and the budget's end) writes one. The child runs at nice
-    # 19, so that this test, polling, gets the CPU first: on a loaded machine the child once trained
-    # its last three 30-step episodes before the signal came (exit 0, nothing tested).
+    # checkpoint_every=100: only the stop (and the budget's end) writes one
     proc = start_train(*tiny, *RUNS, "run.episodes=4", "run.checkpoint_every=100", f"run.out_dir={tmp_path}",
-                       "run.name=stopped", niceness=19)
+                       "run.name=stopped")
     wait_for(lambda: n_rows(run_dir / "metrics.csv") >= 1, proc, "episode 1")
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=PATIENCE_S)
