@@ -20,7 +20,6 @@ sweep as it runs, so resuming a finished one would show nothing.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import shutil
 import signal
@@ -29,6 +28,10 @@ import sys
 import threading
 import time
 from pathlib import Path
+
+from lsacpid.fileio import csv_reader
+from lsacpid.lock import LOCK_FILE
+from lsacpid.rundir import METRICS_CSV, TRIALS_CSV
 
 #: Columns that differ between two correct runs of the same trial.
 VOLATILE = {"wall_s", "attempts", "status", "error", "run_dir"}
@@ -88,7 +91,7 @@ def sweep(args: argparse.Namespace, name: str, extra: list[str]) -> float:
 def lock_pid(run_dir: Path) -> int:
     """The pid in a run folder's lock file (0 while there is none)."""
     try:
-        return int((run_dir / ".lock").read_text().split("pid: ", 1)[1].split()[0])
+        return int((run_dir / LOCK_FILE).read_text().split("pid: ", 1)[1].split()[0])
     except (OSError, IndexError, ValueError):
         return 0
 
@@ -108,7 +111,7 @@ def watch(sweep_dir: Path, victim: str, episodes: int, nodes: dict[int, str], pl
             if parent in nodes:
                 placed.setdefault(trial.name, set()).add(nodes[parent])
             try:
-                rows = (trial / "metrics.csv").read_text().count("\n") - 1
+                rows = (trial / METRICS_CSV).read_text().count("\n") - 1
             except OSError:
                 rows = 0
             if trial.name == victim and not killed and parent in nodes and rows >= episodes:
@@ -119,16 +122,14 @@ def watch(sweep_dir: Path, victim: str, episodes: int, nodes: dict[int, str], pl
 
 
 def read_trials(sweep_dir: Path) -> dict[str, dict[str, str]]:
-    with open(sweep_dir / "trials.csv", newline="") as fh:
-        return {row["trial_id"]: row for row in csv.DictReader(fh)}
+    return {row["trial_id"]: row for row in csv_reader(sweep_dir / TRIALS_CSV)}
 
 
 def same_episodes(a: Path, b: Path) -> tuple[int, bool]:
     """(episodes, whether two run folders' ``metrics.csv`` agree in every column but ``wall_s``):
     the learning itself, episode by episode, not only the trial's summary."""
     def rows(run: Path) -> list[dict[str, str]]:
-        with open(run / "metrics.csv", newline="") as fh:
-            return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(fh)]
+        return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv_reader(run / METRICS_CSV)]
     ra, rb = rows(a), rows(b)
     return len(ra), ra == rb
 
