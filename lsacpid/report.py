@@ -313,7 +313,8 @@ def write_report(paths: Sequence[Path], out: Path, force: bool = False) -> list[
     def link(png: Path, caption: str) -> str:
         return f"![{caption}]({os.path.relpath(figs / png.relative_to(staging), out.parent)})"
 
-    sections = [HEADER, "", f"Written by `lsacpid report` on lsacpid commit `{git_commit()}` from the inputs listed at "
+    commit = git_commit()
+    sections = [HEADER, "", f"Written by `lsacpid report` on lsacpid commit `{commit}` from the inputs listed at "
                 "the end; nothing in it is typed by hand. The paper's numbers are `lsacpid/paper.py`'s, each cited "
                 "there to the paper's text or table.", ""]
     if found.groups:
@@ -332,10 +333,11 @@ def write_report(paths: Sequence[Path], out: Path, force: bool = False) -> list[
         success = {g.label: seed_stats.run_scores(g.stats, "final_success_rate") for g in found.groups}
         conv = {g.label: seed_stats.run_scores(g.stats, "convergence_episode") for g in found.groups}
         last = max((float(v.max()) for v in conv.values() if v.size), default=1.0)
-        panels = [("final success rate τ (fraction of runs above)", np.linspace(0, 1, 51),
-                   *seed_stats.performance_profiles(success, np.linspace(0, 1, 51))),
-                  ("episode τ (fraction of runs converged by it)", np.linspace(1, last, 51),
-                   *seed_stats.performance_profiles(conv, np.linspace(1, last, 51), higher_is_better=False))]
+        rates, episodes = np.linspace(0, 1, 51), np.linspace(1, last, 51)
+        panels = [("final success rate τ (fraction of runs above)", rates,
+                   *seed_stats.performance_profiles(success, rates)),
+                  ("episode τ (fraction of runs converged by it)", episodes,
+                   *seed_stats.performance_profiles(conv, episodes, higher_is_better=False))]
         png = plots.plot_profiles(panels, staging, "profiles")[0]
         sections += [link(png, "performance profiles"), ""]
     for sweep, groups in found.sweeps:
@@ -367,7 +369,7 @@ def write_report(paths: Sequence[Path], out: Path, force: bool = False) -> list[
                  f"- training CPU time: {cpu:.2f} h = {cpu * 60:.1f} min (the sum of the runs' training wall time, one core "
                  "each)", f"- wall time with at least one training running: {wall:.2f} h = {wall * 60:.1f} min (tests not "
                  "counted)",
-                 f"- lsacpid commit: `{git_commit()}`", "", "## Inputs", "",
+                 f"- lsacpid commit: `{commit}`", "", "## Inputs", "",
                  *(f"- `{src}`: {what}" for src, what in found.sources), ""]
     if figs.exists():
         shutil.rmtree(figs)
