@@ -397,12 +397,11 @@ def test(
     typer.echo(_summary_line(_tested_on(summary["path"], summary), summary) + f" ({out}{', cached' if cached else ''})")
 
 
-from lsacpid.rundir import XV_COLUMNS  # noqa: E402  (the cross-validation CSV is a format of rundir)
-
-
 def _cross_validation_files(out: Path) -> tuple[Path, Path]:
     """``OUT.csv`` and ``OUT.md``: ``--out`` must name a file, and an existing one is replaced
     only if cross-validate wrote it (``--out runs/model1/metrics`` replaces no run's file)."""
+    from lsacpid.rundir import XV_COLUMNS
+
     if out.name in ("", ".", ".."):
         raise LsacpidError(f"--out: expected a file stem such as runs/cross_validation, got '{out}'")
     files = out.with_suffix(".csv"), out.with_suffix(".md")
@@ -429,7 +428,7 @@ def cross_validate(
     RUN_DIR... may end with test overrides, as for test (robot=mecanum
     env.image_noise_std=0.05). Tests are cached per run as for test; the
     model x path matrix is written as CSV and as markdown."""
-    from lsacpid import runner
+    from lsacpid import rundir, runner
     from lsacpid.testcache import check_test_overrides
     from lsacpid.track import load_path
 
@@ -469,7 +468,7 @@ def cross_validate(
     for bar in bars:
         bar.close()
     out.parent.mkdir(parents=True, exist_ok=True)
-    runner.write_csv(csv_path, XV_COLUMNS, rows)
+    runner.write_csv(csv_path, rundir.XV_COLUMNS, rows)
     robots = sorted({r["robot"] for r in rows})
     note = f"\nTested on robot {', '.join(robots)}" + (f" under {' '.join(overrides)}" if overrides else "") + ".\n"
     md_path.write_text(runner.cross_validation_tables(labels, path_list, results) + note)
@@ -561,14 +560,13 @@ def baseline(
         raise LsacpidError("--policy schedule needs --gains or --load: the constant gains it modulates")
     if gains is not None and load is not None:
         raise LsacpidError("give --gains or --load, not both")
-    outputs = [(o, f.resolve()) for o, f in (("--save", save), ("--report", report), ("--csv", csv)) if f is not None]
+    outputs = [(o, f) for o, f in (("--save", save), ("--report", report), ("--csv", csv)) if f is not None]
     for i, (option, f) in enumerate(outputs):
         for other, g in outputs[i + 1:]:
-            if f == g:
+            if f.resolve() == g.resolve():
                 raise LsacpidError(f"{option} and {other} name the same file")
-    for option, f in (("--save", save), ("--report", report), ("--csv", csv)):  # checked before the (possibly long) runs
-        if f is not None:
-            _check_out_file(f, force, option, suffix=None)
+    for option, f in outputs:  # checked before the (possibly long) runs
+        _check_out_file(f, force, option, suffix=None)
     results, entries = [], {}
     for p in path_list:
         cfg = compose([f"path={p}", *(overrides or [])])
