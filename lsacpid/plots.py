@@ -153,8 +153,18 @@ def _save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [out_dir / f"{stem}.{fmt}" for fmt in FORMATS]
     for p in paths:
-        fig.savefig(p, dpi=150, bbox_inches="tight")
+        save_figure(fig, p, dpi=150)
     return paths
+
+
+# A PDF's default metadata carries the time it was written; without it a figure regenerated from
+# the same data is byte-identical to the one before (PNG's default metadata has no date).
+_UNDATED = {".pdf": {"CreationDate": None}}
+
+
+def save_figure(fig: Figure, out: Path, dpi: int) -> None:
+    """Write `fig` to `out` (format from the suffix), cropped to its contents, without a date."""
+    fig.savefig(out, dpi=dpi, bbox_inches="tight", metadata=_UNDATED.get(out.suffix.lower()))
 
 
 def _episode_axes(ax: Axes, ylabel: str, title: str) -> None:
@@ -453,7 +463,7 @@ def plot_gain_laps(track, laps, out: Path) -> Path:
     world.legend(fontsize=7, loc="best")
     world.grid(alpha=0.3)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
+    save_figure(fig, out, dpi=110)
     return out
 
 

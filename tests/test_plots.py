@@ -4,6 +4,7 @@ folder, bad input, and (in test_sweep.py's real runs) a real tiny training run."
 import csv
 import math
 import json
+import time
 
 import numpy as np
 import pytest
@@ -68,6 +69,14 @@ def test_plot_single_run_writes_png_and_pdf(tmp_path):
     run_dir = write_run(tmp_path / "model1", lam=1.0)
     written = plot_paths([run_dir])
     assert_figures(written, ["reward", "tracking_error", "success_rate", "reward_per_step"], run_dir / "plots")
+
+
+def test_replotting_the_same_run_rewrites_identical_files(tmp_path):
+    """No date in the figures' metadata: regenerated docs figures leave `git status` clean."""
+    run_dir = write_run(tmp_path / "model1", lam=1.0)
+    first = {p: p.read_bytes() for p in plot_paths([run_dir])}
+    time.sleep(1.1)  # a PDF date has one-second resolution
+    assert {p: p.read_bytes() for p in plot_paths([run_dir])} == first
 
 
 def test_plot_comparison_into_out_dir(tmp_path):
