@@ -6,7 +6,8 @@ Inputs (each classified by what it is, all read before anything is written):
 - a sweep folder (``sweep.yaml``): its finished trials, grouped by their swept values other than
   the seed (``plots.sweep_groups``), each group one row of the training table; its figures
   (``plots.plot_sweep``); where it sweeps ``algo.lam`` and holds λ = 1 and λ = 0, the LSAC vs
-  SAC comparison;
+  SAC comparison, and of its group with the λ, path and episode count of a group of SB3 runs, the
+  comparison of our agent with SB3's SAC;
 - a run folder (``metrics.csv``): a group of one; a folder of run folders (e.g. one per seed of
   another trainer): one group;
 - ``cross-validate``'s ``OUT.csv``: Tables 2 and 3 (each model on each path, over seeds);
@@ -58,6 +59,8 @@ class Group:
     stats: list[dict] = field(default_factory=list)
     paths: list[str] = field(default_factory=list)
     lam: float = math.nan
+    episodes: int = 0  # the runs' episode count, 0 when they differ
+    sb3: bool = False  # every run was trained by ``lsacpid train-sb3`` (SB3's SAC)
     paper_row: bool = False  # a λ of the paper's λ study on path 2: its numbers go beside ours
 
 
@@ -99,6 +102,10 @@ def _group(label: str, swept: dict[str, str], runs: list[Path]) -> Group:
     g.paths = sorted({trained_on(r) for r in g.runs} - {""})
     lams = {rundir.resolved_lambda(r) for r in g.runs}
     g.lam = lams.pop() if len(lams) == 1 else math.nan
+    budgets = {s["episodes"] for s in g.stats}
+    g.episodes = budgets.pop() if len(budgets) == 1 else 0
+    g.sb3 = bool(g.runs) and all(rundir.is_sb3_run(r) for r in g.runs)
+    g.label += " (SB3's SAC)" if g.sb3 else ""
     g.paper_row = set(swept) == {LAMBDA_KEY} and g.paths == ["path2"]
     return g
 
@@ -174,31 +181,53 @@ def training_table(groups: Sequence[Group]) -> tuple[str, dict[str, list[seed_st
     return "\n".join(lines) + "\n", estimates
 
 
-def lsac_vs_sac(groups: Sequence[Group]) -> str:
-    """The LSAC (λ = 1) vs SAC (λ = 0) comparison of one λ sweep, per score, stated plainly."""
-    by_lam = {g.lam: g for g in groups if set(g.swept) == {LAMBDA_KEY}}
-    if 1.0 not in by_lam or 0.0 not in by_lam:
-        return ""
-    lsac, sac = by_lam[1.0], by_lam[0.0]
-    lines = [f"LSAC-PID ({lsac.label}) against SAC-PID ({sac.label}); PoI = the probability that a run of "
-             "LSAC-PID is better than one of SAC-PID (fewer episodes, fewer steps, lower |e_m| count as better); "
-             "IQM difference = LSAC-PID - SAC-PID.", "",
-             "| score | LSAC-PID | SAC-PID | IQM difference [95 % CI] | PoI [95 % CI] | Mann-Whitney p |",
+def compare(x: Group, y: Group, name_x: str, name_y: str) -> str:
+    """Group X against group Y on every score (IQMs, IQM difference and PoI with their 95 % CIs,
+    Mann-Whitney p), each comparison also stated in one plain sentence."""
+    lines = [f"{name_x} ({x.label}) against {name_y} ({y.label}); PoI = the probability that a run of "
+             f"{name_x} is better than one of {name_y} (fewer episodes, fewer steps, lower |e_m| count as better); "
+             f"IQM difference = {name_x} - {name_y}.", "",
+             f"| score | {name_x} | {name_y} | IQM difference [95 % CI] | PoI [95 % CI] | Mann-Whitney p |",
              "|---|---|---|---|---|---|"]
     verdicts = []
     for s in seed_stats.SCORES:
-        x, y = seed_stats.run_scores(lsac.stats, s.key), seed_stats.run_scores(sac.stats, s.key)
-        r = seed_stats.improvement(x, y, s.higher_is_better)
+        a, b = seed_stats.run_scores(x.stats, s.key), seed_stats.run_scores(y.stats, s.key)
+        r = seed_stats.improvement(a, b, s.higher_is_better)
         diff = _cell(r.diff) + (f" [{r.diff_low:.3g}, {r.diff_high:.3g}]" if r.has_ci else " (no CI)")
         poi = _cell(r.poi, ".2f") + (f" [{r.poi_low:.2f}, {r.poi_high:.2f}]" if r.has_ci else " (no CI)")
-        lines.append(f"| {s.label} | {seed_stats.format_estimate(seed_stats.iqm(x))} | "
-                     f"{seed_stats.format_estimate(seed_stats.iqm(y))} | {diff} | {poi} | {_cell(r.p_value)} |")
-        verdicts.append(f"- {seed_stats.verdict('LSAC-PID', 'SAC-PID', s, r)}")
+        lines.append(f"| {s.label} | {seed_stats.format_estimate(seed_stats.iqm(a))} | "
+                     f"{seed_stats.format_estimate(seed_stats.iqm(b))} | {diff} | {poi} | {_cell(r.p_value)} |")
+        verdicts.append(f"- {seed_stats.verdict(name_x, name_y, s, r)}")
+    return "\n".join([*lines, "", *verdicts]) + "\n"
+
+
+def _lambda_groups(groups: Sequence[Group]) -> dict[float, Group]:
+    return {g.lam: g for g in groups if set(g.swept) == {LAMBDA_KEY}}
+
+
+def lsac_vs_sac(groups: Sequence[Group]) -> str:
+    """The LSAC (λ = 1) vs SAC (λ = 0) comparison of one λ sweep, per score, stated plainly."""
+    by_lam = _lambda_groups(groups)
+    if 1.0 not in by_lam or 0.0 not in by_lam:
+        return ""
     c1, c0 = paper.COMPARISON[1.0], paper.COMPARISON[0.0]
-    lines += ["", *verdicts, "", f"The paper (one run each): LSAC-PID stable from episode {c1['convergence_episode']} at "
-              f"{c1['final_success_rate']:.0%}, SAC-PID from {c0['convergence_episode']} at "
-              f"{c0['final_success_rate']:.0%} (`lsacpid/paper.py`)."]
-    return "\n".join(lines) + "\n"
+    return (compare(by_lam[1.0], by_lam[0.0], "LSAC-PID", "SAC-PID") + "\n"
+            f"The paper (one run each): LSAC-PID stable from episode {c1['convergence_episode']} at "
+            f"{c1['final_success_rate']:.0%}, SAC-PID from {c0['convergence_episode']} at "
+            f"{c0['final_success_rate']:.0%} (`lsacpid/paper.py`).\n")
+
+
+def ours_vs_sb3(sweeps: Sequence[tuple[Path, list[Group]]], groups: Sequence[Group]) -> list[tuple[str, str]]:
+    """(title, comparison) of each group of SB3 runs against the λ sweep's group trained on the
+    same reward (λ) and path with the same budget: our agent against an independent SAC."""
+    found = []
+    for sb3 in (g for g in groups if g.sb3):
+        for sweep, members in sweeps:
+            ours = _lambda_groups(members).get(sb3.lam)
+            if ours is not None and ours.paths == sb3.paths and ours.episodes == sb3.episodes:
+                found.append((f"Our agent vs SB3's SAC ({sweep.name}, λ={sb3.lam:g}, {sb3.episodes} episodes)",
+                              compare(ours, sb3, "ours", "SB3")))
+    return found
 
 
 _MODEL = re.compile(r"Model (\d+)")
@@ -347,6 +376,8 @@ def write_report(paths: Sequence[Path], out: Path, force: bool = False) -> list[
         pngs = [p for p in plots.plot_sweep(sweep, staging / sweep.name) if p.suffix == ".png"]
         sections += [f"### Training curves of {sweep.name}", "",
                      *(link(p, f"{sweep.name} {p.stem}") for p in pngs), ""]
+    for title, comparison in ours_vs_sb3(found.sweeps, found.groups):
+        sections += [f"## {title}", "", comparison]
     if found.cross_validation or found.baseline:
         sections += ["## Tables 2 and 3: models tested on the simulated paths", "",
                      "Each model (Model i = trained on path i, one per seed) tested with seeded trials on every "

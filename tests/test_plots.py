@@ -89,13 +89,14 @@ def test_plot_comparison_into_out_dir(tmp_path):
     assert_figures(written, ["reward", "success_rate"], out / "sac")
 
 
-def write_sweep(sweep, seeds=3):
-    """A synthetic finished sweep folder: λ in (0, 1) x ``seeds`` seeds."""
+def write_sweep(sweep, seeds=3, episodes=None):
+    """A synthetic finished sweep folder: λ in (0, 1) x ``seeds`` seeds, of ``episodes`` each
+    (default: 100 + 10 x seed)."""
     trials = {}
     for lam in (0.0, 1.0):
         for seed in range(seeds):
             tid = f"algo.lam={lam:g}__seed={seed}"
-            run_dir = write_run(sweep / tid, lam=lam, seed=seed, n=100 + 10 * seed, learn_at=50 - 20 * lam)
+            run_dir = write_run(sweep / tid, lam=lam, seed=seed, n=episodes or 100 + 10 * seed, learn_at=50 - 20 * lam)
             (run_dir / DONE_FILE).write_text(json.dumps({"status": "done"}))
             trials[tid] = {"overrides": [f"algo.lam={lam:g}", f"seed={seed}"],
                            "swept": {"algo.lam": f"{lam:g}", "seed": str(seed)}}

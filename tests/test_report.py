@@ -19,7 +19,7 @@ from test_plots import write_run, write_sweep  # noqa: E402
 from lsacpid import paper, report, seed_stats  # noqa: E402
 from lsacpid.baseline import CSV_COLUMNS as BASELINE_COLUMNS  # noqa: E402
 from lsacpid.cli import app  # noqa: E402
-from lsacpid.rundir import XV_COLUMNS  # noqa: E402
+from lsacpid.rundir import XV_COLUMNS, write_sb3_marker  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -64,6 +64,7 @@ def test_report_tables_statistics_figures_and_compute(tmp_path):
     row = next(line for line in text.splitlines() if line.startswith("| lambda: λ=1 |"))
     assert "| path2 | 3 | 3 |" in row and "(n=3)" in row and "stable from 1059, 89% success, 1023 steps" in row
     assert "(n=2 < 3: no CI)" in next(line for line in text.splitlines() if line.startswith("| sb3 |"))
+    assert "## Our agent vs SB3's SAC" not in text  # no SB3 runs among the inputs
     # LSAC vs SAC: the test per score, stated, and the paper's one-run numbers
     assert "## LSAC-PID vs SAC-PID (lambda)" in text
     assert re.search(r"- convergence episode: (LSAC-PID is better|no difference is shown|LSAC-PID is worse)", text)
@@ -80,6 +81,25 @@ def test_report_tables_statistics_figures_and_compute(tmp_path):
     # compute: 6 sweep trials + 2 runs, their wall_s summed (write_run: 0.5 s per episode)
     assert "- trainings: 8 (distinct run folders read)" in text
     assert "- lsacpid commit: `" in text and "unknown" not in text.split("lsacpid commit: `")[1].split("`")[0]
+
+
+def test_report_compares_our_agent_with_sb3_on_the_same_lambda_path_and_budget(tmp_path):
+    sweep = write_sweep(tmp_path / "lambda", seeds=3, episodes=120)
+    sb3 = tmp_path / "sb3"
+    for seed in range(3):
+        write_sb3_marker(write_run(sb3 / f"seed{seed}", lam=1.0, seed=seed, learn_at=60), {"sb3": "2.x"})
+    out = tmp_path / "R.md"
+    assert CliRunner().invoke(app, ["report", str(sweep), str(sb3), "--out", str(out)]).exit_code == 0
+    text = out.read_text()
+    assert "| sb3 (SB3's SAC) |" in text
+    section = text.split("## Our agent vs SB3's SAC (lambda, λ=1, 120 episodes)")[1].split("\n## ")[0]
+    assert "ours (lambda: λ=1) against SB3 (sb3 (SB3's SAC))" in section
+    assert section.count("(n=3) | ") == 8  # both IQMs of the four scores
+    assert re.search(r"- convergence episode: (ours is better|no difference is shown|ours is worse)", section)
+    # a budget that differs (SB3 stopped early) is no like-for-like comparison: none is made
+    write_sb3_marker(write_run(sb3 / "seed3", lam=1.0, seed=3, n=60), {"sb3": "2.x"})
+    assert CliRunner().invoke(app, ["report", str(sweep), str(sb3), "--out", str(out), "--force"]).exit_code == 0
+    assert "## Our agent vs SB3's SAC" not in out.read_text()
 
 
 def test_report_refuses_an_existing_out_and_unknown_inputs_writing_nothing(tmp_path):
