@@ -198,9 +198,10 @@ def plot_gains(
 ) -> None:
     """What the agent does with the gains: the six gains along one deterministic test lap
     per model (against arc length, with the path curvature and e_m beneath) and the
-    trajectories on the map, for each run and the fixed PID."""
+    trajectories on the map, for each run and the fixed PID; prints each gain's Spearman ρ
+    with |curvature| along the lap."""
     from lsacpid.fileio import write_csv
-    from lsacpid.gain_laps import TRACE_COLUMNS, gain_laps, trace_rows
+    from lsacpid.gain_laps import TRACE_COLUMNS, curvature_correlation, format_rho, gain_laps, trace_rows
     from lsacpid.plots import plot_gain_laps
 
     traces = out.with_suffix(".csv")
@@ -209,8 +210,9 @@ def plot_gains(
     track, laps = gain_laps(run_dirs, path, baseline_gains, seed)
     for lap in laps:
         r = lap.result
+        rhos = ", ".join(f"{name} {format_rho(rho)}" for name, rho in curvature_correlation(lap).items())
         typer.echo(f"{lap.label}: {'lap done' if r['success'] else r['fail_reason']} in {r['steps']} steps, "
-                   f"mean |e_m| {r['mean_abs_em']:.3f}")
+                   f"mean |e_m| {r['mean_abs_em']:.3f}; Spearman ρ(gain, |curvature|): {rhos}")
     plot_gain_laps(track, laps, out)
     write_csv(traces, TRACE_COLUMNS, trace_rows(laps))
     typer.echo(f"wrote {out}, {traces}")

@@ -11,10 +11,13 @@ six gains the step applied (physical units, ``control.GAIN_NAMES``), the ground-
 curvature at s (``Track.curvature_at``), the perceived c_path, e_m and the position. The
 figure (``plots.plot_gain_laps``) draws the gains against s with the curvature and e_m
 beneath, and the trajectories on the map; ``TRACE_COLUMNS`` are the CSV written beside it.
+Whether the gains follow the curvature is also measured, not only drawn: per lap and gain,
+Spearman's rank correlation with |curvature| (``curvature_correlation``).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -103,3 +106,22 @@ def trace_rows(laps: list[Lap]) -> list[dict]:
 def columns(laps: list[Lap], key: str) -> list[np.ndarray]:
     """One array per lap of the rows' ``key``."""
     return [np.array([r[key] for r in lap.rows], dtype=float) for lap in laps]
+
+
+def curvature_correlation(lap: Lap) -> dict[str, float]:
+    """Spearman's rank correlation along the lap of each gain with |curvature| of the path at s
+    (ground truth): the paper's premise is that the learned gains adapt to curvature. It
+    measures a monotone relation at the same s (not one with a lag: the camera looks ahead).
+    NaN where the gain or the curvature is constant (every gain of the fixed PID)."""
+    from scipy.stats import spearmanr
+
+    (kappa,) = np.abs(columns([lap], "curvature"))
+    rhos = {}
+    for name in GAIN_NAMES:
+        (gain,) = columns([lap], name)
+        rhos[name] = float(spearmanr(gain, kappa).statistic) if np.ptp(gain) > 0 and np.ptp(kappa) > 0 else math.nan
+    return rhos
+
+
+def format_rho(rho: float) -> str:
+    return "-" if math.isnan(rho) else f"{rho:+.2f}"

@@ -422,10 +422,10 @@ def plot_tracking_traces(traces: dict[str, dict[str, Sequence[float]]], out_dir:
 
 def plot_gain_laps(track, laps, out: Path) -> Path:
     """The gains figure of ``lsacpid plot-gains`` (``lsacpid.gain_laps``): for every lap the six
-    gains against the arc length s, the path's curvature (ground truth, and what perception
-    measured) and e_m beneath them, and the trajectories on the path's map. Written to ``out``."""
+    gains against the arc length s (each panel with every lap's Spearman ρ of the gain with
+    |curvature|), the path's curvature (ground truth, and what perception measured) and e_m beneath them, and the trajectories on the path's map. Written to ``out``."""
     from lsacpid.control import GAIN_NAMES
-    from lsacpid.gain_laps import columns
+    from lsacpid.gain_laps import columns, curvature_correlation, format_rho
 
     fig = Figure(figsize=(9.0, 22.0))
     grid = fig.add_gridspec(len(GAIN_NAMES) + 3, 1, height_ratios=[1.0] * (len(GAIN_NAMES) + 2) + [3.2], hspace=0.35)
@@ -433,13 +433,17 @@ def plot_gain_laps(track, laps, out: Path) -> Path:
     axes += [fig.add_subplot(grid[i], sharex=axes[0]) for i in range(1, len(GAIN_NAMES) + 2)]
     s = columns(laps, "s_m")
     colors = [f"C{i}" for i in range(len(laps))]
+    rhos = [curvature_correlation(lap) for lap in laps]
     for ax, name in zip(axes, GAIN_NAMES):
-        for lap, x, y, c in zip(laps, s, columns(laps, name), colors):
-            ax.plot(x, y, lw=1.0, color=c, label=lap.label)
+        lines = [ax.plot(x, y, lw=1.0, color=c, label=lap.label)[0]
+                 for lap, x, y, c in zip(laps, s, columns(laps, name), colors)]
+        if ax is axes[0]:
+            ax.add_artist(ax.legend(fontsize=7, loc="upper right"))
+        ax.legend(lines, [f"ρ {format_rho(r[name])}" for r in rhos], fontsize=6, loc="upper left", ncol=len(laps),
+                  title=f"Spearman ρ({name}, |curvature|)", title_fontsize=6, framealpha=0.7)
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
     axes[0].set_title(f"Gains along one deterministic test lap of {track.name}")
-    axes[0].legend(fontsize=7, loc="upper right")
     curv, em = axes[len(GAIN_NAMES)], axes[len(GAIN_NAMES) + 1]
     ref = np.linspace(0.0, max([float(x.max()) for x in s if len(x)] + [track.length]), 600)
     curv.plot(ref, [track.curvature_at(v) for v in ref], color="k", lw=1.2, label="path (ground truth)")

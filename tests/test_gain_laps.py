@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 from lsacpid import config, runner
 from lsacpid.cli import app
 from lsacpid.control import GAIN_NAMES
-from lsacpid.gain_laps import gain_laps
+from lsacpid.gain_laps import Lap, curvature_correlation, gain_laps
 from lsacpid.sb3_sac import train_sb3
 
 GAINS = "short_path:\n  gains: {kmp: 1.0, kmi: 0.1, kmd: 0.0, kcp: 0.0, kci: 0.0, kcd: 0.0}\n"
@@ -50,6 +50,19 @@ def test_laps_record_the_gains_each_step_applied(runs):
     assert len({round(lap.rows[0]["e_m"], 9) for lap in laps}) == 1
 
 
+def test_curvature_correlation_is_spearmans_rho_of_each_gain_with_abs_curvature():
+    kappa = np.array([0.0, -1.0, 0.5, 2.0, -0.2, 1.5])
+    gains = {"kmp": 3 + np.abs(kappa) ** 3, "kmi": 1 - np.abs(kappa), "kmd": np.full(6, 2.0),
+             "kcp": kappa, "kci": np.arange(6.0), "kcd": 5 - np.arange(6.0)}
+    rows = [{"curvature": k, **{n: float(gains[n][i]) for n in GAIN_NAMES}} for i, k in enumerate(kappa)]
+    rho = curvature_correlation(Lap("x", rows, {}))
+    assert rho["kmp"] == pytest.approx(1.0) and rho["kmi"] == pytest.approx(-1.0)
+    assert np.isnan(rho["kmd"])  # a constant gain (the fixed PID's) has no correlation
+    # ranks of |kappa|: 1 4 3 6 2 5; of kappa: 3 1 4 6 2 5 (sum d^2 = 14); of 0..5: 1..6 (sum d^2 = 18)
+    assert rho["kcp"] == pytest.approx(1 - 6 * 14 / (6 * 35))
+    assert rho["kci"] == pytest.approx(-rho["kcd"]) == pytest.approx(1 - 6 * 18 / (6 * 35))
+
+
 def test_cli_writes_the_figure_and_traces_and_replaces_them_only_with_force(runs, tmp_path, short_path):
     ours, sb3, gains = runs
     out = tmp_path / "gains.png"
@@ -57,6 +70,7 @@ def test_cli_writes_the_figure_and_traces_and_replaces_them_only_with_force(runs
     args = ["plot-gains", str(ours), str(sb3), "--path", str(short_path), "--out", str(out), "--baseline-gains", str(gains)]
     result = cli.invoke(app, args)
     assert result.exit_code == 0, result.output
+    assert "Spearman ρ(gain, |curvature|): kmp " in result.output and "fixed PID (gains.yaml)" in result.output
     assert out.stat().st_size > 10_000 and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with open(out.with_suffix(".csv"), newline="") as f:
         rows = list(csv.DictReader(f))
