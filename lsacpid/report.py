@@ -6,8 +6,8 @@ Inputs (each classified by what it is, all read before anything is written):
 - a sweep folder (``sweep.yaml``): its finished trials, grouped by their swept values other than
   the seed (``plots.sweep_groups``), each group one row of the training table; its figures
   (``plots.plot_sweep``); where it sweeps ``algo.lam`` and holds λ = 1 and λ = 0, the LSAC vs
-  SAC comparison, and of its group with the λ, path and episode count of a group of SB3 runs, the
-  comparison of our agent with SB3's SAC;
+  SAC comparison, and of its group with the setting (config but seed and folder) and episode
+  count of a group of SB3 runs, the comparison of our agent with SB3's SAC;
 - a run folder (``metrics.csv``): a group of one; a folder of run folders (e.g. one per seed of
   another trainer): one group;
 - ``cross-validate``'s ``OUT.csv``: Tables 2 and 3 (each model on each path, over seeds);
@@ -29,6 +29,8 @@ was written with. It holds no date, so that the same inputs give the same file.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import os
 import re
@@ -60,6 +62,7 @@ class Group:
     paths: list[str] = field(default_factory=list)
     lam: float = math.nan
     episodes: int = 0  # the runs' episode count, 0 when they differ
+    setting: str = ""  # the runs' config but for seed and folder (``_setting``), "" when they differ
     sb3: bool = False  # every run was trained by ``lsacpid train-sb3`` (SB3's SAC)
     paper_row: bool = False  # a λ of the paper's λ study on path 2: its numbers go beside ours
 
@@ -93,6 +96,19 @@ def _csv_kind(path: Path) -> str | None:
     return None
 
 
+def _setting(run_dir: Path) -> str:
+    """The run's config with its seed and folder left out, as one comparable string: two runs of
+    the same setting (env, plant, reward, agent, budget) differ only there. "" if unreadable."""
+    from lsacpid.config import load_run_config
+
+    try:
+        cfg = dataclasses.asdict(load_run_config(run_dir))
+    except (OSError, LsacpidError):
+        return ""
+    del cfg["seed"], cfg["run"]["name"], cfg["run"]["out_dir"]
+    return json.dumps(cfg, sort_keys=True, default=str)
+
+
 def _group(label: str, swept: dict[str, str], runs: list[Path]) -> Group:
     from lsacpid.plots import trained_on
     from lsacpid.sweep_trials import trial_stats
@@ -104,6 +120,8 @@ def _group(label: str, swept: dict[str, str], runs: list[Path]) -> Group:
     g.lam = lams.pop() if len(lams) == 1 else math.nan
     budgets = {s["episodes"] for s in g.stats}
     g.episodes = budgets.pop() if len(budgets) == 1 else 0
+    settings = {_setting(r) for r in g.runs}
+    g.setting = settings.pop() if len(settings) == 1 else ""
     g.sb3 = bool(g.runs) and all(rundir.is_sb3_run(r) for r in g.runs)
     g.label += " (SB3's SAC)" if g.sb3 else ""
     g.paper_row = set(swept) == {LAMBDA_KEY} and g.paths == ["path2"]
@@ -218,13 +236,14 @@ def lsac_vs_sac(groups: Sequence[Group]) -> str:
 
 
 def ours_vs_sb3(sweeps: Sequence[tuple[Path, list[Group]]], groups: Sequence[Group]) -> list[tuple[str, str]]:
-    """(title, comparison) of each group of SB3 runs against the λ sweep's group trained on the
-    same reward (λ) and path with the same budget: our agent against an independent SAC."""
+    """(title, comparison) of each group of SB3 runs against the λ sweep's group of the same
+    setting (the whole config but seed and folder: env, reward λ, path, agent, budget) and
+    episode count (both finished): our agent against an independent SAC."""
     found = []
-    for sb3 in (g for g in groups if g.sb3):
+    for sb3 in (g for g in groups if g.sb3 and g.setting):
         for sweep, members in sweeps:
             ours = _lambda_groups(members).get(sb3.lam)
-            if ours is not None and ours.paths == sb3.paths and ours.episodes == sb3.episodes:
+            if ours is not None and ours.setting == sb3.setting and ours.episodes == sb3.episodes:
                 found.append((f"Our agent vs SB3's SAC ({sweep.name}, λ={sb3.lam:g}, {sb3.episodes} episodes)",
                               compare(ours, sb3, "ours", "SB3")))
     return found

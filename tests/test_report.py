@@ -96,6 +96,13 @@ def test_report_compares_our_agent_with_sb3_on_the_same_lambda_path_and_budget(t
     assert "ours (lambda: λ=1) against SB3 (sb3 (SB3's SAC))" in section
     assert section.count("(n=3) | ") == 8  # both IQMs of the four scores
     assert re.search(r"- convergence episode: (ours is better|no difference is shown|ours is worse)", section)
+    # a sweep of another setting (the ablation: r_{t-1} observed) is not compared with SB3's runs
+    ablation = write_sweep(tmp_path / "obs_prev_reward", seeds=3, episodes=120)
+    for cfg in ablation.glob("*/config.yaml"):
+        cfg.write_text(cfg.read_text() + "env: {obs_prev_reward: true}\n")
+    args = ["report", str(sweep), str(ablation), str(sb3), "--out", str(out), "--force"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert out.read_text().count("## Our agent vs SB3's SAC") == 1
     # a budget that differs (SB3 stopped early) is no like-for-like comparison: none is made
     write_sb3_marker(write_run(sb3 / "seed3", lam=1.0, seed=3, n=60), {"sb3": "2.x"})
     assert CliRunner().invoke(app, ["report", str(sweep), str(sb3), "--out", str(out), "--force"]).exit_code == 0
