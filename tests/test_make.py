@@ -90,7 +90,9 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
                     "## Tables 4 and 5", "## Compute", "- trainings: 11 "):
         assert heading in text, heading
     assert "| lambda: λ=1 | path2 | 1 | " in text and "| obs_prev_reward | path2 | 1 |" in text
-    assert "| sb3 | path2 | 1 |" in text
+    assert "| sb3 (SB3's SAC) | path2 | 1 |" in text
+    # train-sb3's config is the λ = 1 trial's but for seed and folder: our agent against SB3's, like for like
+    assert "## Our agent vs SB3's SAC (lambda, λ=1, 1 episodes)" in text
     assert "| Model 2 (trained on path2) | path3 | 1 |" in text and "| fixed-gain PID (constant) | path2 |" in text
     assert "| 5 | real4 | LSAC-PID |" in text and "too few seeds to test (1 and 1" in text
     figures = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
