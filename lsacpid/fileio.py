@@ -171,9 +171,30 @@ class CsvAppender:
         self.close()
 
 
+def csv_text(columns: Iterable[str], rows: Iterable[dict]) -> str:
+    """A header and ``rows`` (as :func:`csv_cells`) as CSV text; extra keys are ignored."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, list(columns), extrasaction="ignore")
+    w.writeheader()
+    w.writerows(csv_cells(r) for r in rows)
+    return buf.getvalue()
+
+
 def write_csv(path: str | os.PathLike, columns: Iterable[str], rows: Iterable[dict]) -> None:
-    """Write a header and ``rows`` (as :func:`csv_cells`) atomically; extra keys are ignored."""
+    """Write :func:`csv_text` of ``columns`` and ``rows`` atomically."""
     with atomic_open(path, newline="") as f:
-        w = csv.DictWriter(f, list(columns), extrasaction="ignore")
-        w.writeheader()
-        w.writerows(csv_cells(r) for r in rows)
+        f.write(csv_text(columns, rows))
+
+
+def replace_if_changed(path: str | os.PathLike, text: str) -> bool:
+    """Give ``path`` the content ``text`` atomically (line ends kept as they are in ``text``),
+    unless it has it already: then the file is left alone, its modification time included (a
+    finished run that is resumed changes nothing on disk). Returns whether it wrote."""
+    try:
+        if Path(path).is_file() and read_text(path, newline="") == text:
+            return False
+    except LsacpidError:  # not text: replaced
+        pass
+    with atomic_open(path, newline="") as f:
+        f.write(text)
+    return True

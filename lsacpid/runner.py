@@ -58,8 +58,8 @@ from lsacpid.agent.lsac import LSAC
 from lsacpid.config import Config, agent_config, env_config, load_run_config, to_yaml, validate
 from lsacpid.env import LineFollowEnv
 from lsacpid.errors import ConfigError, LsacpidError
-from lsacpid.fileio import (WRITE_FAULTS, CsvAppender, atomic_write_text, csv_cells, csv_reader, remove_temporaries,
-                            write_csv)
+from lsacpid.fileio import (WRITE_FAULTS, CsvAppender, csv_cells, csv_reader, csv_text, remove_temporaries,
+                            replace_if_changed, write_csv)
 from lsacpid.lock import folder_lock
 from lsacpid.metrics import METRICS_COLUMNS, convergence_episode, final_success_rate
 from lsacpid.pool import local_pool
@@ -344,7 +344,8 @@ def prepare_run_files(cfg: Config, run_dir: Path, episode: int, eval_pending: bo
     """Check the run's CSV files against the checkpoint's ``episode``, then (only then: nothing on
     disk changes before the config, checkpoint and CSV files have been read and checked) remove
     what a kill -9 mid-write left, write ``config.yaml`` (on resume: the raised budget) and cut
-    the CSVs back to the checkpoint's episode. Returns (metrics.csv, eval.csv)."""
+    the CSVs back to the checkpoint's episode; a file that would not change is not rewritten
+    (``report`` dates a training by its ``metrics.csv``). Returns (metrics.csv, eval.csv)."""
     metrics_csv, eval_csv = run_dir / rundir.METRICS_CSV, run_dir / rundir.EVAL_CSV
     kept = [(metrics_csv, METRICS_COLUMNS, _rows_upto(metrics_csv, METRICS_COLUMNS, episode)),
             (eval_csv, rundir.EVAL_COLUMNS, _rows_upto(eval_csv, rundir.EVAL_COLUMNS, episode))]
@@ -354,9 +355,9 @@ def prepare_run_files(cfg: Config, run_dir: Path, episode: int, eval_pending: bo
     _check_episodes(eval_csv, kept[1][2], list(range(every, evaluated + 1, every)) if every else [])
     for folder in (run_dir, checkpoint_dir):  # what a kill -9 mid-write left (the folder is ours)
         remove_temporaries(folder)
-    atomic_write_text(run_dir / rundir.CONFIG_FILE, to_yaml(cfg))
-    for path, columns, rows in kept:
-        write_csv(path, columns, rows)
+    replace_if_changed(run_dir / rundir.CONFIG_FILE, to_yaml(cfg))
+    for path, columns, rows in kept:  # unchanged (a finished run resumed): left alone, mtimes too
+        replace_if_changed(path, csv_text(columns, rows))
     return metrics_csv, eval_csv
 
 

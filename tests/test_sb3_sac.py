@@ -5,6 +5,7 @@ seeds and budget, in the project's run-folder format; resumed as if uninterrupte
 from __future__ import annotations
 
 import csv
+import shutil
 import signal
 import subprocess
 import sys
@@ -91,6 +92,19 @@ def test_resume_continues_as_the_uninterrupted_run(sb3_run4, tmp_path, tiny_cfg)
     assert summary["resumed_from"]["episode"] == 2 and summary["episodes"] == 4
     assert without_wall(rows(run_dir / "metrics.csv")) == without_wall(rows(sb3_run4 / "metrics.csv"))
     assert rows(run_dir / "eval.csv") == rows(sb3_run4 / "eval.csv")
+
+
+def test_resuming_a_finished_run_rewrites_none_of_its_files(sb3_run4, tmp_path, tiny_cfg):
+    """make paper resumes every SB3 run; a finished one keeps its files, modification times too
+    (report dates a training by its metrics.csv), and a raised budget still rewrites config.yaml."""
+    run_dir = shutil.copytree(sb3_run4, tmp_path / "run", copy_function=shutil.copy2)
+    files = [run_dir / name for name in (rundir.CONFIG_FILE, rundir.METRICS_CSV, rundir.EVAL_CSV)]
+    before = [(f.read_bytes(), f.stat().st_mtime_ns) for f in files]
+    time.sleep(0.05)
+    assert train_sb3(config.load_run_config(run_dir), run_dir, resume=True, progress=False)["episodes"] == 4
+    assert [(f.read_bytes(), f.stat().st_mtime_ns) for f in files] == before
+    train_sb3(config.load_run_config(run_dir, ["run.episodes=5"]), run_dir, resume=True, progress=False)
+    assert "episodes: 5" in files[0].read_text() and len(rows(files[1])) == 5
 
 
 def test_existing_folders_are_refused(sb3_run4, tmp_path, tiny_cfg):
