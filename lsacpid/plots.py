@@ -423,7 +423,8 @@ def plot_tracking_traces(traces: dict[str, dict[str, Sequence[float]]], out_dir:
 def plot_gain_laps(track, laps, out: Path) -> Path:
     """The gains figure of ``lsacpid plot-gains`` (``lsacpid.gain_laps``): for every lap the six
     gains against the arc length s (each panel with every lap's Spearman ρ of the gain with
-    |curvature|), the path's curvature (ground truth, and what perception measured) and e_m beneath them, and the trajectories on the path's map. Written to ``out``."""
+    |curvature|), the path's curvature (ground truth, and what perception measured) and e_m
+    beneath them, and the trajectories on the path's map. Written to ``out``."""
     from lsacpid.control import GAIN_NAMES
     from lsacpid.gain_laps import columns, curvature_correlation, format_rho
 
