@@ -238,23 +238,23 @@ class LSAC:
         self.q.forward_cached(b.q_in, b.ws_q)  # (2, 2B, 1): Q_theta_i(s, k), Q_theta_i(s, k~)
         q_pi_min, q_pi_argmin = torch.min(b.q_pi, dim=0, keepdim=True, out=b.q_pi_min)  # (1, B, 1)
         v = self.v.forward_cached(batch.obs, b.ws_v)  # (1, B, 1): V_psi(s)
-        v_next = self.v_target.forward_cached(batch.next_obs, b.ws_v_target)  # V_psibar(s')
+        self.v_target.forward_cached(batch.next_obs, b.ws_v_target)  # b.v_next: V_psibar(s')
 
         # Eq. (5), q_loss: J_Q(theta_i) = E[1/2 (Q_theta_i(s, k) - (r + gamma V_psibar(s')))^2], i = 1, 2;
         # no bootstrap after a termination
         not_done = torch.sub(b.one, batch.done, out=b.not_done)
-        y = torch.addcmul(torch.mul(batch.rew, b.reward_scale, out=b.y), not_done, v_next[0], value=cfg.gamma)
+        y = torch.addcmul(torch.mul(batch.rew, b.reward_scale, out=b.y), not_done, b.v_next, value=cfg.gamma)
         q_err = torch.sub(b.q, y, out=b.q_err)
-        torch.dot(b.q_err_flat, b.q_err_flat, out=b.values[0])  # x 1/(2B) below
+        torch.dot(b.q_err_flat, b.q_err_flat, out=b.sum_q)  # x 1/(2B) below
         # Eq. (4), v_loss: J_V(psi) = E_s[1/2 (V_psi(s) - E_k~pi[Q_theta(s, k) - alpha log pi(k|s)])^2]
         v_target = torch.sub(q_pi_min, log_pi, alpha=alpha, out=b.v_target)
         v_err = torch.sub(v, v_target, out=b.ws_v.grad_out)
-        torch.dot(b.v_err_flat, b.v_err_flat, out=b.values[1])  # x 1/(2B)
+        torch.dot(b.v_err_flat, b.v_err_flat, out=b.sum_v)  # x 1/(2B)
         # Eq. (6), pi_loss: J_pi(phi) = E_s,eps[alpha log pi(f_phi(eps; s)|s) - Q_theta(s, f_phi(eps; s))]
-        torch.sum(b.v_target_flat, 0, out=b.values[2])  # x -1/B: mean(alpha log pi - min_i Q_i)
-        torch.sum(log_pi.view(-1), 0, out=b.values[3])  # x -1/B: the entropy estimate
-        b.values[4].copy_(alpha_t)
-        values = b.values[:5].mul_(b.value_scales)
+        torch.sum(b.v_target_flat, 0, out=b.sum_pi)  # x -1/B: mean(alpha log pi - min_i Q_i)
+        torch.sum(log_pi.view(-1), 0, out=b.sum_log_pi)  # x -1/B: the entropy estimate
+        b.alpha_value.copy_(alpha_t)
+        values = b.losses.mul_(b.value_scales)
 
         # --- backward: each network gets the gradient of its own loss only --------------
         # critics: dJ_Q/dQ_i = (Q_i - y) / B on [s | k]; on [s | k~], dJ_pi/dQ_i = -1/B through
@@ -275,7 +275,7 @@ class LSAC:
         if cfg.auto_alpha:
             # alpha_loss: J(alpha) = E[-alpha (log pi + target entropy)], in log alpha:
             # d/d log_alpha of log_alpha * (entropy - target entropy)
-            torch.sub(values[3], self.target_entropy, out=self.log_alpha.grad)
+            torch.sub(b.sum_log_pi, self.target_entropy, out=self.log_alpha.grad)  # scaled: the entropy
         return values
 
     def update(self) -> dict[str, float]:
@@ -287,7 +287,7 @@ class LSAC:
         with torch.no_grad(), cpu_matmul(self.cfg.cpu_matmul):
             self._compute_gradients(batch, self._eps)
         values = self._pass.values
-        torch.sum(self._flat_grad, 0, out=values[5])
+        torch.sum(self._flat_grad, 0, out=self._pass.grad_sum)
         q, v, pi, entropy, alpha, grad_sum = values.tolist()
         # a sum is finite only if every term is (an overflow counts as divergence)
         if not all(map(math.isfinite, (q, v, pi, entropy, grad_sum))):
@@ -375,6 +375,9 @@ class UpdateBuffers:
         self.g_u, self.tanh_grad = new(B, A), new(B, A)
         # [J_Q, J_V, J_pi, entropy, alpha, sum of the gradients]: sums first, then scaled
         self.values = new(6)
+        self.losses = self.values[:5]  # and a view of each value, made once
+        self.sum_q, self.sum_v, self.sum_pi, self.sum_log_pi, self.alpha_value, self.grad_sum = self.values.unbind()
+        self.v_next = self.ws_v_target.out[-1][0]
         self.value_scales = torch.tensor([0.5 / B, 0.5 / B, -1.0 / B, -1.0 / B, 1.0], device=dev)
         self.one, self.batch_size = const(1.0), const(float(B))
         self.reward_scale = const(agent.cfg.reward_scale)

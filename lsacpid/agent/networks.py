@@ -81,16 +81,31 @@ class Workspace:
         net, m, last = self.net, self.rows, len(self.net.layers) - 1
         inputs = [x.expand(net.n, *x.shape), *self.out[:-1]]
         grads = [*self.delta[1:], self.grad_out]  # d(loss)/d(output) of each layer
-        self.forward_plan = [(b, h, w, out, i < last)
+        self.forward_plan = [(b, *_product(h, w, out)[1:], i < last)  # baddbmm: the bias added
                              for i, ((w, b), h, out) in enumerate(zip(net.layers, inputs, self.out))]
         self.backward_plan = [
-            (w.grad, b.grad, h[:, :m].transpose(1, 2), g[:, :m],
-             (g, w.transpose(1, 2), self.delta[i], h) if i else None)
+            (_product(h[:, :m].transpose(1, 2), g[:, :m], w.grad), b.grad, g[:, :m],
+             (_product(g, w.transpose(1, 2), self.delta[i]), h) if i else None)
             for i, ((w, b), h, g) in reversed(list(enumerate(zip(net.layers, inputs, grads))))]
         # d(loss)/d(input) of the input-only rows: grads[0] W0^T
         w0 = net.layers[0][0]
-        self.input_plan = (grads[0][:, m:], w0.transpose(1, 2)) if self.in_grad_sum.shape[0] else None
+        self.input_plan = (_product(grads[0][:, m:], w0.transpose(1, 2), self.in_grad)
+                           if self.in_grad_sum.shape[0] else None)
         self.bound = x
+
+
+def _product(a: torch.Tensor, b: torch.Tensor, out: torch.Tensor) -> tuple:
+    """(fn, x, y, out) such that ``fn(x, y, out=out)`` writes the batched product a @ b into
+    ``out``, laid out for speed; ``fn`` is ``torch.bmm`` unless said. A batched product with one
+    output column (a one-output layer: the critics' and V's last) takes a slow path in
+    ``bmm`` (3-10x slower with two members), so it is computed transposed, out^T = b^T a^T, which
+    has one output row. With a contraction of one (the backward through a one-output layer)
+    it is an outer product, one broadcast multiplication (the same values bit for bit)."""
+    if a.shape[-1] == 1:
+        return torch.mul, a, b, out
+    if b.shape[-1] == 1:
+        return torch.bmm, b.transpose(1, 2), a.transpose(1, 2), out.transpose(1, 2)
+    return torch.bmm, a, b, out
 
 
 class DenseEnsemble(nn.Module):
@@ -140,17 +155,17 @@ class DenseEnsemble(nn.Module):
         If ``ws`` was made with ``input_grad_rows`` = r > 0, the last r rows are back-propagated
         for their input only: they are left out of the parameter gradients, and their d(loss)/
         d(input) summed over the members, (r, in_dim), is returned (a view of ``ws``)."""
-        for w_grad, b_grad, h_t, g, to_input in ws.backward_plan:
-            torch.bmm(h_t, g, out=w_grad)
+        for (w_op, h_t, g_w, w_grad), b_grad, g, to_input in ws.backward_plan:
+            w_op(h_t, g_w, out=w_grad)  # dW = h^T delta
             torch.sum(g, dim=1, keepdim=True, out=b_grad)
             if to_input is not None:  # delta_prev = delta W^T, masked by ReLU'
-                g_all, w_t, delta, h = to_input
-                torch.bmm(g_all, w_t, out=delta)
+                (d_op, g_all, w_t, delta), h = to_input
+                d_op(g_all, w_t, out=delta)
                 _relu_backward_(delta, h, 0.0, grad_input=delta)
         if ws.input_plan is None:
             return None
-        g_in, w0_t = ws.input_plan
-        torch.bmm(g_in, w0_t, out=ws.in_grad)
+        op, g_in, w0_t, in_grad = ws.input_plan
+        op(g_in, w0_t, out=in_grad)
         return torch.sum(ws.in_grad, dim=0, out=ws.in_grad_sum)
 
 
