@@ -421,3 +421,57 @@ def test_workspace_follows_a_new_input_tensor():
     with torch.no_grad():
         for x in (x1, x2, x1):
             torch.testing.assert_close(agent.v.forward_cached(x, ws), agent.v(x), rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("hidden, out_dim", [(1, 1), (8, 1), (8, 3)])
+def test_cached_passes_match_autograd_for_one_wide_layers(hidden, out_dim):
+    """The training pass lays a product with one output column out transposed, and one with a
+    contraction of one as an outer product (networks._product): for networks made of such layers
+    (width 1, one output), forward_cached / backward_cached, with input-only rows, give
+    autograd's outputs, parameter gradients and input gradients."""
+    from lsacpid.agent.device import flatten
+    from lsacpid.agent.networks import DenseEnsemble
+
+    torch.manual_seed(0)
+    net = DenseEnsemble(3, out_dim, hidden, 2, n=2)
+    flatten(list(net.parameters()), torch.device("cpu"))
+    rows, extra = 16, 5
+    x = torch.randn(rows, 3)
+    g = torch.randn(2, rows, out_dim)
+    ws = net.workspace(rows, input_grad_rows=extra)
+    with torch.no_grad():
+        out = net.forward_cached(x, ws).clone()
+        ws.grad_out.copy_(g)
+        in_grad = net.backward_cached(ws).clone()
+    mine = [p.grad.clone() for p in net.parameters()]
+    xr = x.clone().requires_grad_(True)
+    ref_out = net(xr)
+    keep = torch.ones(rows, 1)
+    keep[rows - extra:] = 0.0  # the input-only rows add no parameter gradient
+    ref = torch.autograd.grad((ref_out * g * keep).sum(), list(net.parameters()), retain_graph=True)
+    ref_in = torch.autograd.grad((ref_out * g).sum(), xr)[0][rows - extra:]
+    torch.testing.assert_close(out, ref_out.detach(), rtol=1e-6, atol=1e-6)
+    for a, b in zip(mine, ref):
+        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(in_grad, ref_in, rtol=1e-5, atol=1e-6)
+
+
+def test_replay_buffer_rows_are_the_transitions():
+    """``add`` writes [s | k | r | s' | done] as float32 rows of the ring, wrapping when full
+    (the oldest overwritten), and refuses a transition of the wrong size without storing it."""
+    from lsacpid.agent.buffer import ReplayBuffer
+
+    buf = ReplayBuffer(3, 2, capacity=4, batch_size=2, device=torch.device("cpu"))
+    rng = np.random.default_rng(0)
+    rows = []
+    for t in range(6):
+        obs, act, nxt = rng.normal(size=3), rng.uniform(-1, 1, 2).astype(np.float32), rng.normal(size=3)
+        rew, term = float(rng.normal()), t % 2 == 1
+        buf.add(obs, act, rew, nxt, term)
+        rows.append(np.concatenate([obs, act, [rew], nxt, [float(term)]]).astype(np.float32))
+    assert len(buf) == 4 and buf.ptr == 2
+    np.testing.assert_array_equal(buf.data.numpy(), np.stack(rows[4:6] + rows[2:4]))
+    with pytest.raises(ValueError, match="expected 10"):
+        buf.add(np.zeros(4), np.zeros(2), 0.0, np.zeros(3), False)
+    assert len(buf) == 4 and buf.ptr == 2
+    np.testing.assert_array_equal(buf.data.numpy()[2:], np.stack(rows[2:4]))

@@ -43,18 +43,29 @@ class ReplayBuffer:
         o, a = obs_dim, act_dim
         self._splits = (o, a, 1, o, 1)
         self._batch_views = self.as_batch(self._batch)  # made once: views cost a few us each
+        # ``add``: the fields' column slices, and where a row is written
+        ends = np.cumsum(self._splits).tolist()
+        self._fields = tuple(slice(e - n, e) for e, n in zip(ends, self._splits))
+        self._sizes = (obs_dim, act_dim, obs_dim)
+        self._ring_np = self.data.numpy() if self.data.device.type == "cpu" else None
+        self._row = np.empty(self.width, np.float32)
+        self._row_tensor = torch.from_numpy(self._row)
 
     def __len__(self) -> int:
         return self.size
 
     def add(self, obs, action, reward: float, next_obs, terminated: bool) -> None:
-        """Store one transition, overwriting the oldest when full."""
-        row = np.concatenate(
-            [np.ravel(obs), np.ravel(action), [reward], np.ravel(next_obs), [float(terminated)]]
-        ).astype(np.float32, copy=False)
-        if row.shape[0] != self.width:
-            raise ValueError(f"transition has {row.shape[0]} values, expected {self.width}")
-        self.data[self.ptr].copy_(torch.from_numpy(row))
+        """Store one transition (1-D sequences), overwriting the oldest when full. On the CPU the
+        row is written in place through a numpy view of the ring (no allocation, no tensor call);
+        on another device it is assembled in a preallocated row and copied in one call."""
+        if (len(obs), len(action), len(next_obs)) != self._sizes:
+            raise ValueError(f"transition has {len(obs) + len(action) + len(next_obs) + 2} values, "
+                             f"expected {self.width}")
+        row = self._row if self._ring_np is None else self._ring_np[self.ptr]
+        o, a, r, o2, d = self._fields
+        row[o], row[a], row[r], row[o2], row[d] = obs, action, reward, next_obs, float(terminated)
+        if self._ring_np is None:
+            self.data[self.ptr].copy_(self._row_tensor)
         self.ptr = (self.ptr + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
