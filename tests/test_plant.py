@@ -1,6 +1,7 @@
 """The realistic Pioneer 3-AT plant (issue 14): acceleration limits, loop delay, ICR expansion,
 datasheet mass, the webcam's view; config checks; the idealised world of earlier results."""
 
+import csv
 import dataclasses
 import math
 import shutil
@@ -151,19 +152,19 @@ def test_p3at_ideal_is_the_world_of_the_shipped_models():
     assert dataclasses.asdict(config.compose().robot) != dataclasses.asdict(ideal.robot)
 
 
-def test_shipped_model2_reproduces_its_recorded_trial(tmp_path):
+def test_shipped_model2_reproduces_its_recorded_trial(tmp_path, assert_reruns_records):
     """Model 2's run folder predates the plant keys: it runs in the world it was trained in,
-    so its first recorded test trial on path 2 comes out the same."""
+    so its first recorded test trial on path 2 comes out the same (to within rounding's drift
+    on a CPU unlike the one it was recorded on: conftest)."""
     shipped = ROOT / "models" / "ideal" / "model2"
     run_dir = tmp_path / "model2"
     shutil.copytree(shipped, run_dir)
     (run_dir / "test_path2.csv").unlink()
     summary, csv_path, cached = runner.test_run(run_dir, "path2", episodes=1)
-    recorded = (shipped / "test_path2.csv").read_text().splitlines()[1].split(",")
-    again = csv_path.read_text().splitlines()[1].split(",")
+    with open(csv_path) as new, open(shipped / "test_path2.csv") as old:
+        again, recorded = list(csv.DictReader(new)), list(csv.DictReader(old))[:1]
     assert not cached
-    assert again[:5] == recorded[:5]  # trial, seed, success, fail_reason, steps
-    assert float(again[7]) == pytest.approx(float(recorded[7]), rel=1e-6)  # mean |e_m|
+    assert_reruns_records(again, recorded, ("trial", "seed", "success", "fail_reason", "steps", "mean_abs_em"))
 
 
 def test_cli_bad_plant_value_is_exit_2_with_one_line():

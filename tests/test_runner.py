@@ -302,11 +302,12 @@ def test_model_labels_tell_runs_on_one_path_apart(tmp_path, run4, short_path):
 
 
 @pytest.mark.parametrize("model", ["ideal/model2", "model2"])
-def test_shipped_model_reproduces_its_recorded_trials(tmp_path, model):
+def test_shipped_model_reproduces_its_recorded_trials(tmp_path, model, assert_reruns_records):
     """models/ideal/model2's config has no sim.renderer (it was trained and tested with
     TinyRenderer), models/model2's is the default plant's (warp renderer, delay, ramp, the
     15-entry observation): rerun, the first two recorded test trials of each come out to the
-    last digit (renderer, act path, physics and plant all as they were)."""
+    last digit (renderer, act path, physics and plant all as they were) on a CPU like the
+    one they were recorded on, and to within rounding's drift on another (conftest)."""
     shipped = Path(__file__).resolve().parents[1] / "models" / model
     run_dir = tmp_path / "model2"
     shutil.copytree(shipped, run_dir)
@@ -314,5 +315,4 @@ def test_shipped_model_reproduces_its_recorded_trials(tmp_path, model):
     assert not cached
     with open(csv_path) as new, open(shipped / "test_path2.csv") as old:
         rerun, recorded = list(csv.DictReader(new)), list(csv.DictReader(old))[:2]
-    assert [{k: r[k] for k in rundir.TEST_COLUMNS} for r in rerun] == \
-           [{k: r[k] for k in rundir.TEST_COLUMNS} for r in recorded]
+    assert_reruns_records(rerun, recorded, rundir.TEST_COLUMNS)

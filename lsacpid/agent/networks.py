@@ -97,10 +97,11 @@ class Workspace:
 def _product(a: torch.Tensor, b: torch.Tensor, out: torch.Tensor) -> tuple:
     """(fn, x, y, out) such that ``fn(x, y, out=out)`` writes the batched product a @ b into
     ``out``, laid out for speed; ``fn`` is ``torch.bmm`` unless said. A batched product with one
-    output column (a one-output layer: the critics' and V's last) takes a slow path in
-    ``bmm`` (3-10x slower with two members), so it is computed transposed, out^T = b^T a^T, which
-    has one output row. With a contraction of one (the backward through a one-output layer)
-    it is an outer product, one broadcast multiplication (the same values bit for bit)."""
+    output column (a one-output layer: the critics' and V's last) can take a slow path in
+    ``bmm`` (4-13x slower for the twin critics on an AMD EPYC, docs/agent.md), so it is computed
+    transposed, out^T = b^T a^T, which has one output row. With a contraction of one (the
+    backward through a one-output layer) it is an outer product, one broadcast multiplication
+    (the same values bit for bit)."""
     if a.shape[-1] == 1:
         return torch.mul, a, b, out
     if b.shape[-1] == 1:
