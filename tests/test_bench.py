@@ -24,6 +24,8 @@ CASES = [
     ("bench_perception.py", ["--frames", "5", "--repeat", "1"], rf"^160x120: wall median {NUMBER} ms/frame"),
     ("bench_train.py", ["--rounds", "1", "--per-round", "5"], rf"^ratio ours/sb3 in steps/s: {NUMBER} "),
     ("bench_update.py", ["--rounds", "1", "--per-round", "1"], rf"^ratio ours/sb3 at 2 x 256, batch 512: {NUMBER}$"),
+    ("bench_agent_ab.py", ["--base", "HEAD", "--rounds", "1", "--steps", "5", "--updates", "1"],
+     rf"^working tree / base: training step {NUMBER}, update alone {NUMBER}$"),
     ("compare_sb3.py", ["--steps", "300", "--seeds", "1", "--workers", "1", "--warmup", "100",
                         "--eval-episodes", "1", "--batch", "64", "--hidden", "32"],
      rf"^final mean return ours {NUMBER} vs sb3 {NUMBER}"),

@@ -1,0 +1,122 @@
+"""Our agent at another git revision against the working tree's, in one process.
+
+A change to the agent's speed is measured here, not by running a bench twice: this machine's
+CPU times drift by +-20 % within minutes, which is as large as the changes. ``lsacpid/agent/``
+of ``--base`` is imported under another package name (its own imports renamed), the rest of
+``lsacpid`` (config, env) is the working tree's, and both agents run in the runner's loop on
+their own copy of the environment (path 2, width 64, batch 512, one gradient step per
+environment step, 1000 warm-up steps, one thread), rounds interleaved; after each round's
+training steps, ``--updates`` more updates alone. Figures are this process's CPU time, medians
+over rounds. The last line is the ratio of the working tree's times to the base's.
+
+    .venv/bin/python bench/bench_agent_ab.py [--base HEAD] [--rounds 9] [--steps 200] [--updates 100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import atexit
+import importlib
+import io
+import shutil
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE_PACKAGE = "base_agent"
+WIDTH, BATCH, WARMUP = 64, 512, 1000
+
+
+def import_base_agent(rev: str):
+    """``lsacpid/agent/`` of git revision ``rev`` as the package ``base_agent``; its ``lsac`` module."""
+    done = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "lsacpid/agent"], capture_output=True)
+    if done.returncode:
+        sys.exit(f"bench_agent_ab: no lsacpid/agent/ at revision {rev!r}: {done.stderr.decode().strip()}")
+    root = tempfile.mkdtemp(prefix="bench_agent_ab_")
+    atexit.register(shutil.rmtree, root, ignore_errors=True)
+    folder = Path(root) / BASE_PACKAGE
+    folder.mkdir()
+    with tarfile.open(fileobj=io.BytesIO(done.stdout)) as tar:
+        for member in tar.getmembers():
+            if member.isfile() and member.name.endswith(".py"):
+                text = tar.extractfile(member).read().decode().replace("lsacpid.agent", BASE_PACKAGE)
+                (folder / Path(member.name).name).write_text(text)
+    sys.path.insert(0, str(folder.parent))
+    return importlib.import_module(f"{BASE_PACKAGE}.lsac")
+
+
+class Loop:
+    """One agent in the runner's loop on its own environment."""
+
+    def __init__(self, lsac_module, cfg):
+        import lsacpid.env as env_module
+        from lsacpid.config import agent_config, env_config
+
+        self.env = env_module.LineFollowEnv(env_config(cfg))
+        self.agent = lsac_module.LSAC(self.env.observation_space.shape[0], self.env.action_space.shape[0],
+                                      agent_config(cfg), cfg.seed)
+        self.obs, _ = self.env.reset(seed=0)
+
+    def run(self, n: int) -> float:
+        """Train ``n`` steps; CPU seconds per step."""
+        agent, env = self.agent, self.env
+        t = time.process_time()
+        for _ in range(n):
+            action = agent.act(self.obs)
+            nxt, r, term, trunc, _ = env.step(action)
+            agent.observe(self.obs, action, float(r), nxt, bool(term))
+            self.obs = nxt
+            if term or trunc:
+                self.obs, _ = env.reset(seed=agent.total_steps)
+        return (time.process_time() - t) / n
+
+    def updates(self, n: int) -> float:
+        """``n`` updates alone; CPU seconds per update."""
+        t = time.process_time()
+        for _ in range(n):
+            self.agent.update()
+        return (time.process_time() - t) / n
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--base", default="HEAD", help="git revision whose agent is the yardstick (default: the "
+                    "last commit, so that uncommitted changes are measured)")
+    ap.add_argument("--rounds", type=int, default=9)
+    ap.add_argument("--steps", type=int, default=200, help="training steps per agent and round")
+    ap.add_argument("--updates", type=int, default=100, help="updates alone per agent and round")
+    a = ap.parse_args()
+    torch.set_num_threads(1)
+    from lsacpid import config
+    import lsacpid.agent.lsac as tree_lsac
+
+    base_lsac = import_base_agent(a.base)
+    cfg = config.compose(["path=path2", f"algo.hidden={WIDTH}", f"algo.batch_size={BATCH}",
+                          f"algo.warmup_steps={WARMUP}", "algo.update_every=1", "algo.gradient_steps=1"])
+    loops = {"base": Loop(base_lsac, cfg), "tree": Loop(tree_lsac, cfg)}
+    for loop in loops.values():  # the random warm-up and the first updates (caches, allocator)
+        loop.run(WARMUP + 100)
+    step = {name: [] for name in loops}
+    update = {name: [] for name in loops}
+    for _ in range(a.rounds):
+        for name, loop in loops.items():
+            step[name].append(loop.run(a.steps))
+            update[name].append(loop.updates(a.updates))
+    ms = {name: (1e3 * statistics.median(step[name]), 1e3 * statistics.median(update[name])) for name in loops}
+    print(f"base {a.base} against the working tree; {a.rounds} interleaved rounds x {a.steps} training steps "
+          f"+ {a.updates} updates each; width {WIDTH}, batch {BATCH}, path2, 1 thread, CPU time")
+    for name in loops:
+        print(f"{name}: training step {ms[name][0]:.2f} ms, update alone {ms[name][1]:.2f} ms")
+    print(f"working tree / base: training step {ms['tree'][0] / ms['base'][0]:.3f}, "
+          f"update alone {ms['tree'][1] / ms['base'][1]:.3f}")
+
+
+if __name__ == "__main__":
+    main()
