@@ -29,9 +29,10 @@ from pathlib import Path
 
 import torch
 
+from bench_train import BATCH, WARMUP, WIDTH, Ours, training_config
+
 ROOT = Path(__file__).resolve().parents[1]
 BASE_PACKAGE = "base_agent"
-WIDTH, BATCH, WARMUP = 64, 512, 1000
 
 
 def import_base_agent(rev: str):
@@ -52,37 +53,17 @@ def import_base_agent(rev: str):
     return importlib.import_module(f"{BASE_PACKAGE}.lsac")
 
 
-class Loop:
-    """One agent in the runner's loop on its own environment."""
+def cpu_seconds_per_call(fn, n: int) -> float:
+    """``fn(n)``'s CPU time divided by ``n``."""
+    t = time.process_time()
+    fn(n)
+    return (time.process_time() - t) / n
 
-    def __init__(self, lsac_module, cfg):
-        import lsacpid.env as env_module
-        from lsacpid.config import agent_config, env_config
 
-        self.env = env_module.LineFollowEnv(env_config(cfg))
-        self.agent = lsac_module.LSAC(self.env.observation_space.shape[0], self.env.action_space.shape[0],
-                                      agent_config(cfg), cfg.seed)
-        self.obs, _ = self.env.reset(seed=0)
-
-    def run(self, n: int) -> float:
-        """Train ``n`` steps; CPU seconds per step."""
-        agent, env = self.agent, self.env
-        t = time.process_time()
-        for _ in range(n):
-            action = agent.act(self.obs)
-            nxt, r, term, trunc, _ = env.step(action)
-            agent.observe(self.obs, action, float(r), nxt, bool(term))
-            self.obs = nxt
-            if term or trunc:
-                self.obs, _ = env.reset(seed=agent.total_steps)
-        return (time.process_time() - t) / n
-
-    def updates(self, n: int) -> float:
-        """``n`` updates alone; CPU seconds per update."""
-        t = time.process_time()
-        for _ in range(n):
-            self.agent.update()
-        return (time.process_time() - t) / n
+def updates(agent, n: int) -> None:
+    """``n`` gradient steps alone."""
+    for _ in range(n):
+        agent.update()
 
 
 def main() -> None:
@@ -94,21 +75,21 @@ def main() -> None:
     ap.add_argument("--updates", type=int, default=100, help="updates alone per agent and round")
     a = ap.parse_args()
     torch.set_num_threads(1)
-    from lsacpid import config
-    import lsacpid.agent.lsac as tree_lsac
+    import lsacpid.env as env_module
+    from lsacpid.config import env_config
 
     base_lsac = import_base_agent(a.base)
-    cfg = config.compose(["path=path2", f"algo.hidden={WIDTH}", f"algo.batch_size={BATCH}",
-                          f"algo.warmup_steps={WARMUP}", "algo.update_every=1", "algo.gradient_steps=1"])
-    loops = {"base": Loop(base_lsac, cfg), "tree": Loop(tree_lsac, cfg)}
+    cfg = training_config("path2")
+    loops = {name: Ours(cfg, env_module.LineFollowEnv(env_config(cfg)), module)
+             for name, module in (("base", base_lsac), ("tree", None))}
     for loop in loops.values():  # the random warm-up and the first updates (caches, allocator)
         loop.run(WARMUP + 100)
     step = {name: [] for name in loops}
     update = {name: [] for name in loops}
     for _ in range(a.rounds):
         for name, loop in loops.items():
-            step[name].append(loop.run(a.steps))
-            update[name].append(loop.updates(a.updates))
+            step[name].append(cpu_seconds_per_call(loop.run, a.steps))
+            update[name].append(cpu_seconds_per_call(lambda n: updates(loop.agent, n), a.updates))
     ms = {name: (1e3 * statistics.median(step[name]), 1e3 * statistics.median(update[name])) for name in loops}
     print(f"base {a.base} against the working tree; {a.rounds} interleaved rounds x {a.steps} training steps "
           f"+ {a.updates} updates each; width {WIDTH}, batch {BATCH}, path2, 1 thread, CPU time")

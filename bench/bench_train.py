@@ -41,15 +41,26 @@ WIDTH, BATCH, WARMUP = 64, 512, 1000
 PARTS = ("physics", "render", "perception")
 
 
-class Ours:
-    """Our agent in the runner's loop; ``run(n)`` trains n steps."""
+def training_config(path: str):
+    """The run config of the benchmarked setting on ``path``."""
+    from lsacpid import config
 
-    def __init__(self, cfg, env):
-        from lsacpid.agent.lsac import LSAC
+    return config.compose([f"path={path}", f"algo.hidden={WIDTH}", f"algo.batch_size={BATCH}",
+                           f"algo.warmup_steps={WARMUP}", "algo.update_every=1", "algo.gradient_steps=1"])
+
+
+class Ours:
+    """Our agent in the runner's loop; ``run(n)`` trains n steps. ``lsac_module``: the module
+    whose ``LSAC`` is trained (default ``lsacpid.agent.lsac``; bench_agent_ab passes another)."""
+
+    def __init__(self, cfg, env, lsac_module=None):
         from lsacpid.config import agent_config
 
+        if lsac_module is None:
+            import lsacpid.agent.lsac as lsac_module
         self.env = env
-        self.agent = LSAC(env.observation_space.shape[0], env.action_space.shape[0], agent_config(cfg), cfg.seed)
+        self.agent = lsac_module.LSAC(env.observation_space.shape[0], env.action_space.shape[0],
+                                      agent_config(cfg), cfg.seed)
         self.obs, _ = env.reset(seed=0)
         self.update_s = 0.0
         self.lap_steps: int | None = None
@@ -94,8 +105,7 @@ def main() -> None:
     torch.set_num_threads(1)
     from lsacpid import config
 
-    cfg = config.compose([f"path={a.path}", f"algo.hidden={WIDTH}", f"algo.batch_size={BATCH}",
-                          f"algo.warmup_steps={WARMUP}", "algo.update_every=1", "algo.gradient_steps=1"])
+    cfg = training_config(a.path)
     print(f"{a.path}, width {WIDTH}, batch {BATCH}, 1 gradient step per env step, {WARMUP} warm-up steps, "
           f"1 torch thread, renderer {cfg.sim.renderer}; {a.rounds} interleaved rounds x {a.per_round} steps; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
