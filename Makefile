@@ -39,6 +39,11 @@ demo: install
 	@echo "demo results in $(DEMO)/: config.yaml, metrics.csv, eval.csv, test_path1__trials=5.csv, checkpoints/, plots/"
 
 # Seeds 0 .. N-1 of a knob N: $(call seeds,N).
+
+# *_OVERRIDES: config overrides given to every training (and to the fixed-gain baseline) of a
+# study target, e.g. the plant of the results before the delay budget (issue 24; its gains were
+# searched on it):
+#   make paper PAPER_OVERRIDES=robot=p3at_delay02 PAPER_GAINS=docs/baseline_plant/search_gains.yaml
 seeds = $(shell seq 0 $$(( $(1) - 1 )))
 
 # Where the study's jobs run (every training and test job of make paper, tables, real-tables):
@@ -60,8 +65,9 @@ TABLES_TRIALS   ?= 20
 TABLES_WORKERS  ?= 2
 TABLES_DIR      ?= runs/sweeps/paper_tables
 TABLES_OUT      ?= $(TABLES_DIR)/tables
+TABLES_OVERRIDES ?=
 tables: install
-	$(VENV)/bin/lsacpid sweep-lambda path=path1,path2,path3 run.episodes=$(TABLES_EPISODES) --seeds $(TABLES_SEEDS) \
+	$(VENV)/bin/lsacpid sweep-lambda path=path1,path2,path3 $(TABLES_OVERRIDES) run.episodes=$(TABLES_EPISODES) --seeds $(TABLES_SEEDS) \
 		--workers $(TABLES_WORKERS) --root $(patsubst %/,%,$(dir $(TABLES_DIR))) --name $(notdir $(TABLES_DIR)) $(BACKEND_ARGS)
 	$(VENV)/bin/lsacpid cross-validate $(foreach i,1 2 3,$(foreach s,$(call seeds,$(TABLES_SEEDS)),$(TABLES_DIR)/path=path$(i)__seed=$(s))) \
 		--paths path1,path2,path3 --episodes $(TABLES_TRIALS) --workers $(TABLES_WORKERS) --out $(TABLES_OUT) $(BACKEND_ARGS)
@@ -79,8 +85,9 @@ REAL_WORKERS  ?= 2
 REAL_DIR      ?= runs/sweeps/real_tables
 REAL_OUT      ?= $(REAL_DIR)/real_tables
 REAL_GAINS    ?= docs/baseline_plant/box_search_gains.yaml
+REAL_OVERRIDES ?=
 real-tables: install
-	$(VENV)/bin/lsacpid sweep-lambda path=path2 algo.lam=1,0 run.episodes=$(REAL_EPISODES) --seeds 1 \
+	$(VENV)/bin/lsacpid sweep-lambda path=path2 algo.lam=1,0 $(REAL_OVERRIDES) run.episodes=$(REAL_EPISODES) --seeds 1 \
 		--workers $(REAL_WORKERS) --root $(patsubst %/,%,$(dir $(REAL_DIR))) --name $(notdir $(REAL_DIR)) $(BACKEND_ARGS)
 	$(VENV)/bin/lsacpid real-tables $(REAL_DIR)/algo.lam=1__seed=0 $(REAL_DIR)/algo.lam=0__seed=0 \
 		--baseline-gains $(REAL_GAINS) --trials $(REAL_TRIALS) --workers $(REAL_WORKERS) --out $(REAL_OUT) $(BACKEND_ARGS)
@@ -131,8 +138,9 @@ PAPER_WORKERS        ?= 2
 PAPER_DIR            ?= runs/paper
 PAPER_GAINS          ?= $(REAL_GAINS)
 PAPER_OUT            ?= $(PAPER_DIR)/RESULTS.md
+PAPER_OVERRIDES      ?=
 LSACPID              := $(VENV)/bin/lsacpid
-PAPER_SWEEP          := run.episodes=$(PAPER_EPISODES) --seeds $(PAPER_SEEDS) --workers $(PAPER_WORKERS) --root $(PAPER_DIR) $(BACKEND_ARGS)
+PAPER_SWEEP          := $(PAPER_OVERRIDES) run.episodes=$(PAPER_EPISODES) --seeds $(PAPER_SEEDS) --workers $(PAPER_WORKERS) --root $(PAPER_DIR) $(BACKEND_ARGS)
 PAPER_PLAN           := $(PY) -m lsacpid.experiments.study_plan --seeds $(PAPER_SEEDS) --model-seeds $(PAPER_MODEL_SEEDS) \
 	--episodes $(PAPER_EPISODES) --model-episodes $(PAPER_MODEL_EPISODES) --trials $(PAPER_TRIALS) \
 	--real-trials $(PAPER_REAL_TRIALS) --workers $(PAPER_WORKERS)
@@ -153,12 +161,14 @@ paper: install
 	$(LSACPID) sweep-lambda algo.lam=1 path=path2 algo.auto_alpha=true $(PAPER_SWEEP) --name auto_alpha
 	@$(PAPER_PLAN) --after 4 --since $(PAPER_T0)
 	$(MAKE) --no-print-directory tables TABLES_SEEDS=$(PAPER_MODEL_SEEDS) TABLES_EPISODES=$(PAPER_MODEL_EPISODES) \
-		TABLES_TRIALS=$(PAPER_TRIALS) TABLES_WORKERS=$(PAPER_WORKERS) TABLES_DIR=$(PAPER_DIR)/tables
+		TABLES_TRIALS=$(PAPER_TRIALS) TABLES_WORKERS=$(PAPER_WORKERS) TABLES_DIR=$(PAPER_DIR)/tables \
+		TABLES_OVERRIDES="$(PAPER_OVERRIDES)"
 	@$(PAPER_PLAN) --after 6 --since $(PAPER_T0)
 	$(MAKE) --no-print-directory real-tables REAL_EPISODES=$(PAPER_MODEL_EPISODES) REAL_TRIALS=$(PAPER_REAL_TRIALS) \
-		REAL_WORKERS=$(PAPER_WORKERS) REAL_GAINS=$(PAPER_GAINS) REAL_DIR=$(PAPER_DIR)/real REAL_OUT=$(PAPER_DIR)/real_tables
+		REAL_WORKERS=$(PAPER_WORKERS) REAL_GAINS=$(PAPER_GAINS) REAL_DIR=$(PAPER_DIR)/real REAL_OUT=$(PAPER_DIR)/real_tables \
+		REAL_OVERRIDES="$(PAPER_OVERRIDES)"
 	@$(PAPER_PLAN) --after 8 --since $(PAPER_T0)
-	test -f $(PAPER_DIR)/baseline.csv || $(LSACPID) baseline path1,path2,path3 --load $(PAPER_GAINS) \
+	test -f $(PAPER_DIR)/baseline.csv || $(LSACPID) baseline path1,path2,path3 $(PAPER_OVERRIDES) --load $(PAPER_GAINS) \
 		--episodes $(PAPER_TRIALS) --csv $(PAPER_DIR)/baseline.csv
 	@$(PAPER_PLAN) --after 9 --since $(PAPER_T0)
 	test -f $(PAPER_DIR)/gains.png || $(LSACPID) plot-gains $(PAPER_DIR)/lambda/algo.lam=1__seed=0 \
