@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test check demo tables real-tables robustness paper bench clean
+.PHONY: install test check demo tables real-tables robustness paper paper-save paper-restore bench clean
 
 install: $(STAMP)
 
@@ -178,6 +178,17 @@ paper: install
 		$(PAPER_DIR)/residual $(PAPER_DIR)/residual_caps $(PAPER_DIR)/auto_alpha $(PAPER_DIR)/tables $(PAPER_DIR)/real \
 		$(PAPER_DIR)/tables/tables.csv $(PAPER_DIR)/baseline.csv $(PAPER_DIR)/real_tables.csv \
 		$(PAPER_DIR)/real_tables_tracking_error.png $(PAPER_DIR)/gains.png --out $(PAPER_OUT) --force
+
+# A study longer than a working session: `make paper-save` copies what PAPER_DIR has finished
+# into PAPER_ARCHIVE, a folder to commit (finished trainings without their replay buffers, which
+# serve only to resume; unfinished trials are left out and train again); `make paper-restore`
+# copies it back into a fresh checkout's PAPER_DIR, where `make paper` goes on with the rest
+# (lsacpid/storage/archive.py).
+PAPER_ARCHIVE ?= archive/$(notdir $(PAPER_DIR))
+paper-save: install
+	$(PY) -m lsacpid.storage.archive save $(PAPER_DIR) $(PAPER_ARCHIVE)
+paper-restore: install
+	$(PY) -m lsacpid.storage.archive restore $(PAPER_ARCHIVE) $(PAPER_DIR)
 
 bench: install
 	for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

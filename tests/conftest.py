@@ -42,6 +42,9 @@ SLOW: dict[str, set[str]] = {
         "test_losses_are_the_papers_equations_on_constant_networks",
         "test_squashed_log_prob_matches_change_of_variables",
     },
+    "test_archive.py": {
+        "test_a_saved_study_restores_into_a_fresh_folder_where_nothing_is_trained_again",
+    },
     "test_baseline.py": {
         "test_cli_reference_policies",
         "test_cli_save_load_report_and_no_overwrite",
