@@ -54,3 +54,46 @@ def test_a_run_with_the_option_trains_tests_and_checks_its_range(tmp_path, tiny)
     assert config.compose(["robot=p3at_ideal"]).env.obs_commands == 0
     assert config.PREDATED_KEYS["env"] == {"obs_commands": 0}
     assert config.load_run_config(ROOT / "models" / "ideal" / "model2").env.obs_commands == 0
+
+
+
+def _rule_table(folder, results):
+    """A cross-validate table of fake runs in ``folder``, written to ``folder/xv.csv`` and
+    returned as rows; results is {(obs_commands, seed): [(successes of 20, e_m) per path]}."""
+    import csv
+
+    rows = []
+    for (k, seed), per_path in results.items():
+        run = folder / f"env.obs_commands={k}__seed={seed}"
+        run.mkdir(parents=True)
+        (run / "config.yaml").write_text(config.to_yaml(config.compose([f"env.obs_commands={k}", f"seed={seed}"])))
+        rows += [{"model": run.name, "run_dir": str(run), "path": f"path{i + 1}", "trials": "20", "successes": str(s),
+                  "success_rate": str(s / 20), "mean_abs_em": str(em), "mean_steps": "800", "robot": "p3at",
+                  "overrides": ""} for i, (s, em) in enumerate(per_path)]
+    with open(folder / "xv.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return rows
+
+
+def test_the_observation_rule_picks_higher_success_then_lower_error(tmp_path, monkeypatch):
+    import sys
+
+    from lsacpid.experiments import seed_stats
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import observation_rule
+
+    monkeypatch.setattr(seed_stats, "REPS", 200)  # the rule reads point IQMs; the CIs are only printed
+
+    better = {(0, s): [(20, 0.1), (18, 0.1), (15, 0.1)] for s in range(3)}
+    better.update({(2, s): [(20, 0.2), (20, 0.2), (19, 0.2)] for s in range(3)})
+    chosen, lines = observation_rule.choose(observation_rule.run_scores(_rule_table(tmp_path / "a", better)))
+    assert chosen == 2 and "higher IQM success rate" in lines[-1]
+    tied = {(0, s): [(20, 0.1)] * 3 for s in range(3)} | {(2, s): [(20, 0.2)] * 3 for s in range(3)}
+    chosen, lines = observation_rule.choose(observation_rule.run_scores(_rule_table(tmp_path / "b", tied)))
+    assert chosen == 0 and "lower IQM mean abs e_m" in lines[-1]
+    out = tmp_path / "rule.md"
+    assert observation_rule.main([str(tmp_path / "b" / "xv.csv"), "--out", str(out)]) == 0
+    assert "**The rule's choice: env.obs_commands=0**" in out.read_text()
