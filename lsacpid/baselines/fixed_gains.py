@@ -150,41 +150,50 @@ def condition_envs(cfg: Config, search: SearchSpec) -> tuple[list[LineFollowEnv]
     return envs, dataclasses.replace(search, episodes=1)
 
 
+def run_path(path: str, overrides: list[str], policy: str = "constant", gains: tuple[str, bool] | None = None,
+             load: Path | None = None, search: SearchSpec | None = None, episodes: int = 20, seed: int = 0,
+             on_candidate: Callable[[Candidate, Candidate], None] | None = None) -> tuple[BaselineResult, dict | None]:
+    """``lsacpid baseline`` on one path (composed with ``overrides``): the fixed-gain PID of the
+    ``gains`` given (text, in action space?), loaded from a gains file or ``DEFAULT_GAINS``, after
+    a ``search`` (None: none), or a reference ``policy`` around them; ``episodes`` test trials.
+    Returns the result and, for a constant policy, its gains-file entry (``gains_file_text``).
+    Plain arguments: also a job of ``lsacpid.experiments.jobs`` (then no ``on_candidate``)."""
+    cfg = compose([f"path={path}", *overrides])
+    name = Path(cfg.path).stem
+    if load is not None:
+        start = load_gains(load, name, cfg.control)
+    elif gains is not None:
+        start = parse_gains(gains[0], cfg.control, gains[1])
+    else:
+        start = DEFAULT_GAINS
+    env = LineFollowEnv(env_config(cfg))
+    search_envs, path_search = condition_envs(cfg, search) if search is not None else ([], None)
+    try:
+        if policy == "constant":
+            r = run_baseline(env, name, start, episodes, seed, path_search, on_candidate, search_envs)
+        else:
+            r = run_policy(env, name, make_policy(policy, cfg.control, seed, start), episodes, seed, policy)
+    finally:
+        for e in (env, *search_envs):
+            e.close()
+    return r, gains_entry(r, search_entry(r.search, search, seed)) if policy == "constant" else None
+
+
 def run_paths(paths: list[str], overrides: list[str], policy: str = "constant",
               gains: tuple[str, bool] | None = None, load: Path | None = None,
               search: SearchSpec | None = None, episodes: int = 20, seed: int = 0,
               on_candidate: Callable[[str, Candidate, Candidate], None] | None = None,
               on_result: Callable[[BaselineResult], None] | None = None) -> tuple[list[BaselineResult], dict]:
-    """``lsacpid baseline``: on each path (composed with ``overrides``), the fixed-gain PID of the
-    ``gains`` given (text, in action space?), loaded from a gains file or ``DEFAULT_GAINS``, after
-    a ``search`` (None: none), or a reference ``policy`` around them; ``episodes`` test
-    trials. Returns the results and the gains-file entries (``gains_file_text``) of a constant
-    policy. ``on_candidate(path, candidate, best)`` after each search candidate, ``on_result``
-    after each path."""
+    """``run_path`` on each path in this process: the results and the gains-file entries of a
+    constant policy. ``on_candidate(path, candidate, best)`` after each search candidate,
+    ``on_result`` after each path."""
     results, entries = [], {}
     for p in paths:
-        cfg = compose([f"path={p}", *overrides])
-        name = Path(cfg.path).stem
-        if load is not None:
-            start = load_gains(load, name, cfg.control)
-        elif gains is not None:
-            start = parse_gains(gains[0], cfg.control, gains[1])
-        else:
-            start = DEFAULT_GAINS
-        progress = None if on_candidate is None else functools.partial(on_candidate, name)
-        env = LineFollowEnv(env_config(cfg))
-        search_envs, path_search = condition_envs(cfg, search) if search is not None else ([], None)
-        try:
-            if policy == "constant":
-                r = run_baseline(env, name, start, episodes, seed, path_search, progress, search_envs)
-            else:
-                r = run_policy(env, name, make_policy(policy, cfg.control, seed, start), episodes, seed, policy)
-        finally:
-            for e in (env, *search_envs):
-                e.close()
+        progress = None if on_candidate is None else functools.partial(on_candidate, Path(p).stem)
+        r, entry = run_path(p, overrides, policy, gains, load, search, episodes, seed, progress)
         results.append(r)
-        if policy == "constant":
-            entries[name] = gains_entry(r, search_entry(r.search, search, seed))
+        if entry is not None:
+            entries[r.path] = entry
         if on_result is not None:
             on_result(r)
     return results, entries

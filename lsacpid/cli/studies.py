@@ -1,4 +1,4 @@
-"""``sweep-lambda`` and ``baseline``: the λ sweeps and the fixed-gain PID."""
+"""``sweep-lambda``, ``baseline`` and ``search-gains``: the λ sweeps and the fixed-gain PID."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ from typing import Annotated, Optional
 import typer
 
 from lsacpid.cli.common import (
+    ADDRESS_OPTION,
+    BACKEND_OPTION,
     app,
     check_out_file,
     split_list,
@@ -76,7 +78,9 @@ def baseline(
     search_episodes: Annotated[int, typer.Option(help="Search trials per candidate (stops at its first failure).")] = 3,
     sampler: Annotated[str, typer.Option(help="random (the project's seeded sampler), tpe or cmaes (Optuna's).")] = "random",
     storage: Annotated[Optional[str], typer.Option(help="Study storage, e.g. sqlite:///runs/tuning/NAME.db (default: STEM.study.db beside --save, --csv or --report, else runs/tuning/baseline.db).")] = None,
-    workers: Annotated[int, typer.Option(help="Parallel processes scoring candidates of the same study.")] = 1,
+    workers: Annotated[int, typer.Option(help="Parallel processes scoring candidates of the same study (with a search on the local backend); else paths run at a time, each a job.")] = 1,
+    backend: Annotated[str, BACKEND_OPTION] = "local",
+    address: Annotated[Optional[str], ADDRESS_OPTION] = None,
     budget_steps: Annotated[int, typer.Option(help="Stop the search once it has spent this many env steps (0: no budget).")] = 0,
     episodes: Annotated[int, typer.Option(help="Test trials (the runner's test seeds).")] = 20,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the search and of the trials.")] = 0,
@@ -142,9 +146,21 @@ def baseline(
             f"{n}={v:.3g}" for n, v in zip(bl.GAIN_NAMES, r.gains)) if policy == "constant" else f"; policy {policy}"))
 
     start = None if gains is None else (gains, action_space)
+    as_jobs = backend != "local" or (workers > 1 and not searching)  # else in this process, as before
+    if as_jobs and searching and workers > 1:
+        raise LsacpidError("--workers > 1 with a search runs its candidates in local processes: not with --backend ray")
     try:
-        results, entries = bl.run_paths(path_list, list(overrides or []), policy, start, load, spec, episodes, seed,
-                                        on_candidate, on_result)
+        if as_jobs:
+            from lsacpid.experiments.fixed_pid import baseline_jobs
+
+            results, entries = baseline_jobs(path_list, list(overrides or []), policy, start, load, spec, episodes,
+                                             seed, workers, backend, address, on_result)
+        else:
+            from lsacpid.experiments.jobs import check_backend
+
+            check_backend(backend, address)
+            results, entries = bl.run_paths(path_list, list(overrides or []), policy, start, load, spec, episodes,
+                                            seed, on_candidate, on_result)
     except KeyboardInterrupt:
         typer.echo(f"interrupted; rerun the same command to resume the search ({storage})", err=True)
         raise typer.Exit(code=130) from None
@@ -159,3 +175,62 @@ def baseline(
 
         write_csv(csv, bl.CSV_COLUMNS, bl.summary_rows(results))
         typer.echo(f"wrote {csv}")
+
+
+@app.command("search-gains")
+@user_errors
+def search_gains(
+    paths: Annotated[str, typer.Argument(help="Path name(s) under configs/paths/ or YAML file(s), comma-separated.")],
+    overrides: Annotated[Optional[list[str]], typer.Argument(help="Config overrides of every search and test (sim=randomized: searches scored over sampled conditions; tests stay nominal).")] = None,
+    samplers: Annotated[Optional[str], typer.Option(help="Comma-separated samplers of random, tpe, cmaes (default: all three).")] = None,
+    sampler_from: Annotated[Optional[Path], typer.Option(help="Instead of --samplers: the best sampler of an earlier search-gains --out folder (its best.yaml).")] = None,
+    seeds: Annotated[int, typer.Option(help="Search seeds per path and sampler: 0..K-1.")] = 5,
+    budget_steps: Annotated[int, typer.Option(help="Env steps per search (0: give --budget-from).")] = 0,
+    budget_from: Annotated[Optional[list[Path]], typer.Option(help="The learners' budget instead: the median env steps of the finished lambda = 1 trainings of these sweep or run folders (repeatable).")] = None,
+    search_episodes: Annotated[int, typer.Option(help="Search trials per candidate (stops at its first failure).")] = 3,
+    trials: Annotated[int, typer.Option(help="Test trials of each search's best gains (the runner's test seeds).")] = 20,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the test trials.")] = 0,
+    workers: Annotated[int, typer.Option(min=1, help="Jobs at a time (local processes / local Ray CPUs).")] = 1,
+    backend: Annotated[str, BACKEND_OPTION] = "local",
+    address: Annotated[Optional[str], ADDRESS_OPTION] = None,
+    out: Annotated[Path, typer.Option(help="Folder of the searches: one folder each, searches.csv, best.yaml, seed=K.yaml.")] = Path("runs/search_gains"),
+    save: Annotated[Optional[Path], typer.Option(help="Also write each path's best search's gains to this file (baseline --save format).")] = None,
+) -> None:
+    """Search constant PID gains for each path x sampler x seed at one env-step budget, and test
+    each search's best gains; every search and every test is a job on the backend.
+
+    A rerun skips finished searches and tests and resumes an interrupted search (its Optuna
+    study). The best sampler and search of each path (best.yaml) follow a fixed rule: the
+    highest IQM over seeds of the test success rate, ties by the lowest IQM of mean |e_m|."""
+    from lsacpid.experiments import fixed_pid
+
+    path_list = split_list(paths, "PATHS")
+    if sampler_from is not None:
+        if samplers is not None:
+            raise LsacpidError("give --samplers or --sampler-from, not both")
+        sampler_list = [fixed_pid.sampler_from(sampler_from)]
+    else:
+        sampler_list = split_list(samplers or "random,tpe,cmaes", "--samplers")
+    if (budget_steps > 0) == bool(budget_from):
+        raise LsacpidError("give --budget-steps S (> 0) or --budget-from SWEEP_OR_RUN, one of them")
+    overrides = list(overrides or [])
+    if budget_from:
+        budget_steps, source = fixed_pid.learners_budget(budget_from)
+        least = max(fixed_pid.episode_steps(p, overrides) for p in path_list)
+        if budget_steps < least:
+            source += f", raised to one episode's step limit ({least} steps), the least a search spends"
+            budget_steps = least
+        typer.echo(f"budget: {budget_steps} env steps per search ({source})")
+    settings = fixed_pid.Settings(tuple(overrides), budget_steps, search_episodes, trials, seed)
+    try:
+        files = fixed_pid.run_search_gains(path_list, sampler_list, seeds, settings, out, workers, backend, address,
+                                           save, typer.echo)
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted; rerun the same command to continue ({out})", err=True)
+        raise typer.Exit(code=130) from None
+    best = fixed_pid.read_best(out)
+    for path, b in best.items():
+        typer.echo(f"{path}: best sampler {b['sampler']}, best search seed {b['seed']} ({out / b['folder']})")
+    typer.echo(f"wrote {out / fixed_pid.SEARCHES_CSV}, {out / fixed_pid.BEST_FILE}"
+               + "".join(f", {f}" for f in files if f.parent == out and f.name.startswith("seed="))
+               + (f", {save}" if save is not None else ""))
