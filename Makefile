@@ -105,22 +105,28 @@ robustness: install
 # finished and resumes what was interrupted: sweeps by their markers, tests by their caches):
 #  1. the lambda study: sweep-lambda algo.lam=0,0.35,1,1.5 path=path2, PAPER_SEEDS seeds,
 #     PAPER_EPISODES episodes each (200: the issue's budget, about 2 h on 2 cores);
-#  2. the ablation: lambda = 1 with r_{t-1} in the observation (env.obs_prev_reward=true);
-#  3. SB3's SAC (sweep-lambda --trainer sb3: the runs train-sb3 writes) on the same env, config
+#  2. the fixed PID (issue 30, lsacpid search-gains into PAPER_DIR/fixed_pid/): at the learners' budget
+#     (the median env steps of step 1's lambda = 1 trainings), the samplers random, tpe and cmaes x
+#     PAPER_SEEDS search seeds on path 2 (nominal/), each search's gains tested (PAPER_TRIALS trials);
+#     the best sampler by the rule of docs/paper_study.md (nominal/best.yaml) searched on paths 1 and 3
+#     (seed 0), giving fixed_pid/gains.yaml (paths 1-3: PAPER_GAINS' default), and with sim=randomized
+#     on path 2 over PAPER_SEEDS seeds (randomized/: the robust fixed PID of docs/conditions.md);
+#  3. the ablation: lambda = 1 with r_{t-1} in the observation (env.obs_prev_reward=true);
+#  4. SB3's SAC (sweep-lambda --trainer sb3: the runs train-sb3 writes) on the same env, config
 #     (lambda = 1, as LSAC), budget and seeds, sb3/seed=S;
-#  4. smooth gains and residual learning (issue 26), lambda = 1 on path 2 with the same budget and
+#  5. smooth gains and residual learning (issue 26), lambda = 1 on path 2 with the same budget and
 #     seeds, one sweep each: CAPS (algo=lsac_caps), residual gains around PAPER_GAINS
 #     (control.centre; its path-2 gains, the fixed PID's), both, and the learned temperature
 #     (algo.auto_alpha=true);
-#  5. Models 1-3 over PAPER_MODEL_SEEDS seeds of PAPER_MODEL_EPISODES episodes (400, the shipped
+#  6. Models 1-3 over PAPER_MODEL_SEEDS seeds of PAPER_MODEL_EPISODES episodes (400, the shipped
 #     models' budget: seed 0 is the shipped model) tested on every path (make tables: Tables 2-3);
-#  6. Tables 4-5 (make real-tables: LSAC-PID and SAC-PID Model 2 of PAPER_MODEL_EPISODES, seed 0);
-#  7. the fixed-gain PID (lsacpid baseline --load PAPER_GAINS) on paths 1-3;
-#  8. the six gains along one test lap of Model 2 (lsacpid plot-gains: the lambda study's seed-0
+#  7. Tables 4-5 (make real-tables: LSAC-PID and SAC-PID Model 2 of PAPER_MODEL_EPISODES, seed 0);
+#  8. the fixed-gain PID (lsacpid baseline --load PAPER_GAINS) on paths 1-3, one test job per path;
+#  9. the six gains along one test lap of Model 2 (lsacpid plot-gains: the lambda study's seed-0
 #     LSAC and SAC, SB3's seed 0 and the fixed PID on path 2);
-#  9. lsacpid report: PAPER_OUT (default PAPER_DIR/RESULTS.md) and its figures beside it.
+# 10. lsacpid report: PAPER_OUT (default PAPER_DIR/RESULTS.md) and its figures beside it.
 # It first prints its plan (jobs, CPU-hours, wall hours on PAPER_WORKERS; lsacpid.experiments.study_plan).
-# Every training and test job runs on PAPER_BACKEND (above). Cost (measured) and details: docs/paper_study.md.
+# Every training, search and test job runs on PAPER_BACKEND (above). Cost (measured) and details: docs/paper_study.md.
 PAPER_SEEDS          ?= 5
 PAPER_MODEL_SEEDS    ?= 3
 PAPER_EPISODES       ?= 200
@@ -129,44 +135,52 @@ PAPER_TRIALS         ?= 20
 PAPER_REAL_TRIALS    ?= 10
 PAPER_WORKERS        ?= 2
 PAPER_DIR            ?= runs/paper
-PAPER_GAINS          ?= $(REAL_GAINS)
+PAPER_GAINS          ?= $(PAPER_DIR)/fixed_pid/gains.yaml
 PAPER_OUT            ?= $(PAPER_DIR)/RESULTS.md
 LSACPID              := $(VENV)/bin/lsacpid
 PAPER_SWEEP          := run.episodes=$(PAPER_EPISODES) --seeds $(PAPER_SEEDS) --workers $(PAPER_WORKERS) --root $(PAPER_DIR) $(BACKEND_ARGS)
 PAPER_PLAN           := $(PY) -m lsacpid.experiments.study_plan --seeds $(PAPER_SEEDS) --model-seeds $(PAPER_MODEL_SEEDS) \
 	--episodes $(PAPER_EPISODES) --model-episodes $(PAPER_MODEL_EPISODES) --trials $(PAPER_TRIALS) \
 	--real-trials $(PAPER_REAL_TRIALS) --workers $(PAPER_WORKERS)
+PAPER_SEARCH         := --budget-from $(PAPER_DIR)/lambda --trials $(PAPER_TRIALS) --workers $(PAPER_WORKERS) $(BACKEND_ARGS)
+PAPER_FIXED          := $(PAPER_DIR)/fixed_pid
 PAPER_T0             := $(shell date +%s)
 paper: install
 	@$(PAPER_PLAN)
 	mkdir -p $(PAPER_DIR)
 	$(LSACPID) sweep-lambda algo.lam=0,0.35,1,1.5 path=path2 $(PAPER_SWEEP) --name lambda
 	@$(PAPER_PLAN) --after 1 --since $(PAPER_T0)
-	$(LSACPID) sweep-lambda algo.lam=1 path=path2 env.obs_prev_reward=true $(PAPER_SWEEP) --name obs_prev_reward
+	$(LSACPID) search-gains path2 --samplers random,tpe,cmaes --seeds $(PAPER_SEEDS) $(PAPER_SEARCH) --out $(PAPER_FIXED)/nominal
+	$(LSACPID) search-gains path1,path3 --sampler-from $(PAPER_FIXED)/nominal --seeds 1 $(PAPER_SEARCH) \
+		--out $(PAPER_FIXED)/nominal --save $(PAPER_FIXED)/gains.yaml
+	$(LSACPID) search-gains path2 sim=randomized --sampler-from $(PAPER_FIXED)/nominal --seeds $(PAPER_SEEDS) $(PAPER_SEARCH) \
+		--out $(PAPER_FIXED)/randomized
 	@$(PAPER_PLAN) --after 2 --since $(PAPER_T0)
-	$(LSACPID) sweep-lambda algo.lam=1 path=path2 $(PAPER_SWEEP) --trainer sb3 --name sb3
+	$(LSACPID) sweep-lambda algo.lam=1 path=path2 env.obs_prev_reward=true $(PAPER_SWEEP) --name obs_prev_reward
 	@$(PAPER_PLAN) --after 3 --since $(PAPER_T0)
+	$(LSACPID) sweep-lambda algo.lam=1 path=path2 $(PAPER_SWEEP) --trainer sb3 --name sb3
+	@$(PAPER_PLAN) --after 4 --since $(PAPER_T0)
 	$(LSACPID) sweep-lambda algo=lsac_caps algo.lam=1 path=path2 $(PAPER_SWEEP) --name caps
 	$(LSACPID) sweep-lambda algo.lam=1 path=path2 control.centre=$(PAPER_GAINS) $(PAPER_SWEEP) --name residual
 	$(LSACPID) sweep-lambda algo=lsac_caps algo.lam=1 path=path2 control.centre=$(PAPER_GAINS) $(PAPER_SWEEP) \
 		--name residual_caps
 	$(LSACPID) sweep-lambda algo.lam=1 path=path2 algo.auto_alpha=true $(PAPER_SWEEP) --name auto_alpha
-	@$(PAPER_PLAN) --after 4 --since $(PAPER_T0)
+	@$(PAPER_PLAN) --after 5 --since $(PAPER_T0)
 	$(MAKE) --no-print-directory tables TABLES_SEEDS=$(PAPER_MODEL_SEEDS) TABLES_EPISODES=$(PAPER_MODEL_EPISODES) \
 		TABLES_TRIALS=$(PAPER_TRIALS) TABLES_WORKERS=$(PAPER_WORKERS) TABLES_DIR=$(PAPER_DIR)/tables
-	@$(PAPER_PLAN) --after 6 --since $(PAPER_T0)
+	@$(PAPER_PLAN) --after 7 --since $(PAPER_T0)
 	$(MAKE) --no-print-directory real-tables REAL_EPISODES=$(PAPER_MODEL_EPISODES) REAL_TRIALS=$(PAPER_REAL_TRIALS) \
 		REAL_WORKERS=$(PAPER_WORKERS) REAL_GAINS=$(PAPER_GAINS) REAL_DIR=$(PAPER_DIR)/real REAL_OUT=$(PAPER_DIR)/real_tables
-	@$(PAPER_PLAN) --after 8 --since $(PAPER_T0)
-	test -f $(PAPER_DIR)/baseline.csv || $(LSACPID) baseline path1,path2,path3 --load $(PAPER_GAINS) \
-		--episodes $(PAPER_TRIALS) --csv $(PAPER_DIR)/baseline.csv
 	@$(PAPER_PLAN) --after 9 --since $(PAPER_T0)
+	test -f $(PAPER_DIR)/baseline.csv || $(LSACPID) baseline path1,path2,path3 --load $(PAPER_GAINS) \
+		--episodes $(PAPER_TRIALS) --workers $(PAPER_WORKERS) --csv $(PAPER_DIR)/baseline.csv $(BACKEND_ARGS)
+	@$(PAPER_PLAN) --after 10 --since $(PAPER_T0)
 	test -f $(PAPER_DIR)/gains.png || $(LSACPID) plot-gains $(PAPER_DIR)/lambda/algo.lam=1__seed=0 \
 		$(PAPER_DIR)/lambda/algo.lam=0__seed=0 $(PAPER_DIR)/sb3/seed=0 --path path2 --baseline-gains $(PAPER_GAINS) \
 		--out $(PAPER_DIR)/gains.png
 	$(LSACPID) report $(PAPER_DIR)/lambda $(PAPER_DIR)/obs_prev_reward $(PAPER_DIR)/sb3 $(PAPER_DIR)/caps \
 		$(PAPER_DIR)/residual $(PAPER_DIR)/residual_caps $(PAPER_DIR)/auto_alpha $(PAPER_DIR)/tables $(PAPER_DIR)/real \
-		$(PAPER_DIR)/tables/tables.csv $(PAPER_DIR)/baseline.csv $(PAPER_DIR)/real_tables.csv \
+		$(PAPER_DIR)/tables/tables.csv $(PAPER_DIR)/baseline.csv $(PAPER_FIXED)/nominal/searches.csv $(PAPER_DIR)/real_tables.csv \
 		$(PAPER_DIR)/real_tables_tracking_error.png $(PAPER_DIR)/gains.png --out $(PAPER_OUT) --force
 
 bench: install

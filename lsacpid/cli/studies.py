@@ -216,12 +216,9 @@ def search_gains(
     overrides = list(overrides or [])
     if budget_from:
         budget_steps, source = fixed_pid.learners_budget(budget_from)
-        least = max(fixed_pid.episode_steps(p, overrides) for p in path_list)
-        if budget_steps < least:
-            source += f", raised to one episode's step limit ({least} steps), the least a search spends"
-            budget_steps = least
-        typer.echo(f"budget: {budget_steps} env steps per search ({source})")
-    settings = fixed_pid.Settings(tuple(overrides), budget_steps, search_episodes, trials, seed)
+        typer.echo(f"budget: {budget_steps} env steps per search ({source}; on a path whose episode step limit "
+                   "is above it, that limit)")
+    settings = fixed_pid.Settings(tuple(overrides), budget_steps, search_episodes, trials, seed, bool(budget_from))
     try:
         files = fixed_pid.run_search_gains(path_list, sampler_list, seeds, settings, out, workers, backend, address,
                                            save, typer.echo)

@@ -27,6 +27,7 @@ trainings of the env steps they spent in their training episodes.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -68,6 +69,20 @@ class Settings:
     search_episodes: int
     trials: int
     seed: int
+    #: A computed budget (``learners_budget``) below a path's episode step limit is raised to that
+    #: limit on that path (the least a search spends: one trial); a typed one is an error there.
+    raise_to_episode: bool = False
+
+    def budget_on(self, path: str) -> int:
+        """The env-step budget of a search on ``path``; ``ConfigError`` if it is below one episode
+        there and not ``raise_to_episode``."""
+        limit = episode_steps(path, self.overrides)
+        if self.budget_steps >= limit:
+            return self.budget_steps
+        if self.raise_to_episode:
+            return limit
+        raise ConfigError(f"the budget {self.budget_steps} env steps is below one episode on {Path(path).stem} "
+                          f"({limit} steps)")
 
     def text(self) -> str:
         return yaml.safe_dump({**asdict(self), "overrides": list(self.overrides)}, sort_keys=False)
@@ -224,6 +239,7 @@ class Search:
     sampler: str
     seed: int
     folder: Path
+    budget_steps: int
 
     @property
     def label(self) -> str:
@@ -279,60 +295,76 @@ def run_search_gains(paths: Sequence[str], samplers: Sequence[str], seeds: int,
             raise ConfigError(f"{name} must be >= 1, got {value}")
     if len({Path(p).stem for p in paths}) < len(paths):
         raise ConfigError(f"PATHS names a path twice: {','.join(paths)}")
-    for p in paths:
-        limit = episode_steps(p, settings.overrides)
-        if settings.budget_steps < limit:
-            raise ConfigError(f"the budget {settings.budget_steps} env steps is below one episode on "
-                              f"{Path(p).stem} ({limit} steps)")
+    budgets = {p: settings.budget_on(p) for p in paths}
     check_backend(backend, address)
     check_folder(out, settings)
     if save is not None:
         check_save(save, out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / SETTINGS_FILE, settings.text())
-    searches = [Search(_for_workers(p), s, k, out / folder_name(p, s, k)) for p in paths for s in samplers
-                for k in range(seeds)]
+    searches = [Search(_for_workers(p), s, k, out / folder_name(p, s, k), budgets[p]) for p in paths
+                for s in samplers for k in range(seeds)]
     common = (tuple(settings.overrides),)
     todo = [x for x in searches if not (x.folder / RESULT_FILE).is_file()]
     say(f"search-gains {out}: {len(searches)} searches ({len(searches) - len(todo)} finished before), "
         f"budget {settings.budget_steps} env steps each")
     results = {x: _read_result(x.folder) for x in searches if x not in todo}
 
-    def searched(x: Search, r: dict) -> None:
+    def searched(k: int, r: dict) -> None:
+        x = todo[k]
         results[x] = r
         say(f"search {x.label}: {r['search']['env_steps']} env steps, {r['search']['cpu_s']:.0f} s CPU, "
             f"{r['search']['candidates']} candidates, best objective {r['best_objective']:.3f} "
             f"({len(results)}/{len(searches)} searches done)")
 
-    _run_jobs(search_job, [(str(x.folder), x.path, *common, x.sampler, x.seed, settings.budget_steps,
-                            settings.search_episodes) for x in todo], todo, workers, backend, address, "search",
-              searched)
-    untested = [x for x in searches if not (x.folder / test_csv_name(x.path, settings.trials, settings.seed)).is_file()]
-    _run_jobs(test_job, [(str(x.folder), x.path, *common, tuple(results[x]["action"]), settings.trials, settings.seed)
-                         for x in untested], untested, workers, backend, address, "test",
-              lambda x, s: say(f"test {x.label}: {s['successes']}/{s['trials']} success, mean |e_m| "
-                               f"{s['mean_abs_em']:.3f}"))
+    with contextlib.ExitStack() as stack:
+        runner = Runner(stack, backend, workers, address)
+        runner.run(search_job, [(str(x.folder), x.path, *common, x.sampler, x.seed, x.budget_steps,
+                                 settings.search_episodes) for x in todo], [x.label for x in todo], "search", searched)
+        untested = [x for x in searches if not (x.folder / test_csv_name(x.path, settings.trials, settings.seed)).is_file()]
+
+        finished: list[int] = []
+
+        def tested(k: int, s: dict) -> None:
+            finished.append(k)
+            say(f"test {untested[k].label}: {s['successes']}/{s['trials']} success, mean |e_m| {s['mean_abs_em']:.3f} "
+                f"({len(finished)}/{len(untested)} tests done)")
+
+        runner.run(test_job, [(str(x.folder), x.path, *common, tuple(results[x]["action"]), settings.trials,
+                               settings.seed) for x in untested], [x.label for x in untested], "test", tested)
     return write_tables(out, settings, save)
 
 
-def _run_jobs(fn: Callable, jobs: list[tuple], keys: list[Search], workers: int, backend: str, address: str | None,
-              what: str, done: Callable[[Search, Any], None]) -> None:
-    """Run ``jobs`` (in this process for one local worker) and call ``done(key, result)`` for each;
-    ``LsacpidError`` naming the jobs whose worker died twice, after the others finished."""
-    lost = []
-    if backend == "local" and workers <= 1:
-        for key, job in zip(keys, jobs):
-            done(key, fn(*job))
-        return
-    with job_runner(backend, workers, address) as runner:
-        for k, result, _ in runner.run(fn, jobs, 1):
+class Runner:
+    """The jobs' runner for one command: in this process for one local worker, else
+    ``jobs.job_runner``'s, started on first use (a rerun with nothing left starts no Ray session)
+    and kept for the rest of the command."""
+
+    def __init__(self, stack: contextlib.ExitStack, backend: str, workers: int, address: str | None) -> None:
+        self.stack, self.backend, self.workers, self.address = stack, backend, workers, address
+        self.runner = None
+
+    def run(self, fn: Callable, jobs: list[tuple], labels: list[str], what: str,
+            done: Callable[[int, Any], None]) -> None:
+        """Run ``jobs`` and call ``done(index, result)`` for each; ``LsacpidError`` naming the
+        jobs whose worker died twice, after the others finished."""
+        if not jobs:
+            return
+        if self.backend == "local" and self.workers <= 1:
+            for k, job in enumerate(jobs):
+                done(k, fn(*job))
+            return
+        if self.runner is None:
+            self.runner = self.stack.enter_context(job_runner(self.backend, self.workers, self.address))
+        lost = []
+        for k, result, _ in self.runner.run(fn, jobs, 1):
             if isinstance(result, JobDied):
-                lost.append(f"{keys[k].label}: {result}")
+                lost.append(f"{labels[k]}: {result}")
             else:
-                done(keys[k], result)
-    if lost:
-        raise LsacpidError(f"the worker of {len(lost)} {what}(es) died twice: {'; '.join(lost)}; rerun the same "
-                           "command to run only these")
+                done(k, result)
+        if lost:
+            raise LsacpidError(f"the worker of {len(lost)} {what} job(s) died twice: {'; '.join(lost)}; rerun the "
+                               "same command to run only these")
 
 
 def _for_workers(path: str) -> str:
@@ -381,7 +413,7 @@ def write_tables(out: Path, settings: Settings, save: Path | None) -> list[Path]
         key = (result["path"], result["sampler"], int(result["seed"]))
         entries[key] = entry
         rows.append({"path": result["path"], "sampler": result["sampler"], "seed": result["seed"],
-                     "budget_steps": settings.budget_steps, "env_steps": result["search"]["env_steps"],
+                     "budget_steps": result["search"]["budget_steps"], "env_steps": result["search"]["env_steps"],
                      "cpu_s": result["search"]["cpu_s"], "candidates": result["search"]["candidates"],
                      "best_objective": result["best_objective"], **{k: summary[k] for k in COLUMNS[8:13]},
                      **entry["gains"], "overrides": " ".join(settings.overrides), "folder": folder.name})

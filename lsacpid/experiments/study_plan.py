@@ -8,7 +8,8 @@ and the wall hours on N workers, from the per-job costs measured on the full stu
 
 Each step of ``make paper`` waits for the one before, so the wall time is the sum over steps of
 each step's makespan on N workers (longest job first onto the least loaded worker); a step's
-in-process part (the fixed-gain baseline, the real-table traces) runs on one of them. A
+in-process part (the real-table traces) runs on one of them. The fixed-PID step's searches are
+projected at the learners' env-step budget times the measured CPU cost of a search step. A
 projection: the costs are CPU seconds per episode on that machine, and they scale with the
 episode budgets only roughly (early failing episodes are short).
 
@@ -43,6 +44,14 @@ LAMBDAS, PATHS, REAL_TEST_JOBS, REAL_BASELINE_PATHS = 4, 3, 6, 4
 #: projected at the LSAC rate times that factor, an upper bound: the update is most of a
 #: training step, not all of it. Residual gains and the learned temperature cost the LSAC rate.
 CAPS_SWEEPS, PLAIN_SWEEPS, CAPS_UPDATE_FACTOR = 2, 2, 1.32
+#: The fixed-PID searches (``lsacpid search-gains``): env steps per training episode of our agent
+#: (the λ study's 132k steps per 200-episode training, docs/paper_study.md: a search's budget is
+#: the learners' env steps) and CPU seconds per search env step (the box search on path 2, 916.6 s
+#: for 418,743 steps: ``docs/baseline_plant/box_search_gains.yaml``). The samplers compared on
+#: path 2, and the best one's searches on paths 1 and 3 (one seed each).
+TRAIN_STEPS_PER_EPISODE = 132_000 / 200
+SEARCH_S_PER_STEP = 916.6 / 418_743
+SAMPLERS, OTHER_PATHS = 3, 2
 
 
 @dataclass(frozen=True)
@@ -54,6 +63,7 @@ class Step:
     tests: int
     jobs: tuple[float, ...]
     serial_s: float = 0.0
+    searches: int = 0
 
     @property
     def cpu_s(self) -> float:
@@ -78,8 +88,12 @@ def paper_steps(seeds: int, model_seeds: int, episodes: int, model_episodes: int
                 real_trials: int) -> list[Step]:
     """The steps of ``make paper`` with these knobs (the Makefile's PAPER_* variables)."""
     test = TEST_S_PER_EPISODE
+    searches = SAMPLERS * seeds + OTHER_PATHS + seeds  # path 2 by sampler, paths 1 and 3, path 2 randomised
+    search_s = episodes * TRAIN_STEPS_PER_EPISODE * SEARCH_S_PER_STEP
     return [
         Step("λ study", LAMBDAS * seeds, 0, (lsac_s(episodes),) * (LAMBDAS * seeds)),
+        Step("fixed PID searches", 0, searches, (search_s,) * searches + (trials * test,) * searches,
+             searches=searches),
         Step("ablation", seeds, 0, (lsac_s(episodes),) * seeds),
         Step("SB3's SAC", seeds, 0, (episodes * SB3_S_PER_EPISODE_200,) * seeds),
         Step("smooth gains", (CAPS_SWEEPS + PLAIN_SWEEPS) * seeds, 0,
@@ -89,7 +103,7 @@ def paper_steps(seeds: int, model_seeds: int, episodes: int, model_episodes: int
         Step("Tables 4-5 models", 2, 0, (lsac_s(model_episodes),) * 2),
         Step("Tables 4-5 tests", 0, REAL_TEST_JOBS, (real_trials * test,) * REAL_TEST_JOBS,
              serial_s=(REAL_BASELINE_PATHS * real_trials + 4) * test),
-        Step("fixed PID", 0, 0, (), serial_s=PATHS * trials * test),
+        Step("fixed PID", 0, PATHS, (trials * test,) * PATHS),
     ]
 
 
@@ -98,14 +112,17 @@ def plan_text(steps: Sequence[Step], workers: Sequence[int]) -> str:
     lines = ["plan of make paper (per-job costs measured on the full study, docs/paper_study.md; a projection):"]
     for s in steps:
         what = ", ".join(p for p in (f"{s.trainings} trainings" if s.trainings else "",
+                                     f"{s.searches} searches" if s.searches else "",
                                      f"{s.tests} test jobs" if s.tests else "",
                                      "in-process tests" if s.serial_s and not s.tests else "") if p)
         lines.append(f"  {s.name:<18} {what:<26} {s.cpu_s / 3600:6.2f} CPU-h")
     trainings, tests = sum(s.trainings for s in steps), sum(s.tests for s in steps)
+    searches = sum(s.searches for s in steps)
     cpu = sum(s.cpu_s for s in steps)
     walls = ", ".join(f"{sum(s.wall_s(n) for s in steps) / 3600:.1f} h on {n} worker{'s' if n != 1 else ''}"
                       for n in workers)
-    lines.append(f"  total: {trainings} trainings, {tests} test jobs, {cpu / 3600:.1f} CPU-hours; wall {walls}")
+    lines.append(f"  total: {trainings} trainings, {searches} searches, {tests} test jobs, {cpu / 3600:.1f} CPU-hours; "
+                 f"wall {walls}")
     return "\n".join(lines)
 
 
