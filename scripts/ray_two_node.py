@@ -50,8 +50,9 @@ from lsacpid.storage.rundir import METRICS_CSV, TRIALS_CSV
 VOLATILE = {"wall_s", "attempts", "status", "error", "run_dir"}
 #: Columns of a whole study's CSVs that differ between two correct runs (wall times, retries),
 #: or between two study folders: ``config_sha`` of a test under overrides hashes the tested run's
-#: whole config, whose ``run.out_dir`` is the run folder's own location.
-STUDY_VOLATILE = {"wall_s", "attempts", "status", "error", "config_sha"}
+#: whole config, whose ``run.out_dir`` is the run folder's own location; ``cpu_s``, the CPU time
+#: of a gain search (``search-gains``' tables), is a time like the wall times.
+STUDY_VOLATILE = {"wall_s", "cpu_s", "attempts", "status", "error", "config_sha"}
 
 
 def tool(name: str) -> str:

@@ -99,6 +99,7 @@ class Inputs:
     cross_validation: list[dict] = field(default_factory=list)
     real_tables: list[dict] = field(default_factory=list)
     baseline: list[dict] = field(default_factory=list)
+    fixed_pid: list[dict] = field(default_factory=list)  # search-gains' searches.csv rows
     figures: list[Path] = field(default_factory=list)
     sources: list[tuple[str, str, list[Path]]] = field(default_factory=list)  # (input, what it is, its runs)
 
@@ -108,12 +109,13 @@ class Inputs:
 
 def _csv_kind(path: Path) -> str | None:
     from lsacpid.baselines.fixed_gains import CSV_COLUMNS as BASELINE_COLUMNS
+    from lsacpid.experiments.fixed_pid import COLUMNS as SEARCH_COLUMNS
     from lsacpid.experiments.real_tables import COLUMNS as REAL_COLUMNS
 
     with open(path, errors="replace") as f:
         head = f.readline().strip()
     for kind, columns in (("cross_validation", rundir.XV_COLUMNS), ("real_tables", REAL_COLUMNS),
-                          ("baseline", BASELINE_COLUMNS)):
+                          ("baseline", BASELINE_COLUMNS), ("fixed_pid", SEARCH_COLUMNS)):
         if head.startswith(",".join(columns)):
             return kind
     return None
@@ -207,15 +209,16 @@ def read_inputs(paths: Sequence[Path]) -> Inputs:
             found.groups.append(_group(p.name, {}, runs))
             found.sources.append((str(p), f"folder of {len(runs)} run folders", runs))
         elif p.is_file() and p.suffix.lower() == ".csv" and (kind := _csv_kind(p)):
-            getattr(found, kind).extend(csv_reader(p))
+            getattr(found, kind).extend({**r, "source": str(p)} if kind == "fixed_pid" else r for r in csv_reader(p))
             found.sources.append((str(p), {"cross_validation": "cross-validate table", "real_tables": "real-tables table",
-                                           "baseline": "baseline --csv table"}[kind], []))
+                                           "baseline": "baseline --csv table",
+                                           "fixed_pid": "search-gains table"}[kind], []))
         elif p.is_file() and p.suffix.lower() == ".png":
             found.figures.append(p)
             found.sources.append((str(p), "figure", []))
         else:
             raise LsacpidError(f"{p}: not a sweep folder, run folder, folder of run folders, table CSV "
-                               "(cross-validate, real-tables, baseline --csv) or PNG figure")
+                               "(cross-validate, real-tables, baseline --csv, search-gains) or PNG figure")
     return found
 
 
@@ -837,6 +840,10 @@ def write_report(paths: Sequence[Path], out: Path, force: bool = False) -> list[
     for plain, variants in smooth_gain_sets(found.sweeps, found.groups):
         sections += [f"## Smooth gains and residual learning (against {plain.label})", "",
                      smooth_gains_text(plain, variants, found.baseline)]
+    if found.fixed_pid:
+        from lsacpid.experiments import report_fixed_pid
+
+        sections += [report_fixed_pid.TITLE, "", report_fixed_pid.section(found.fixed_pid, found.baseline)]
     if found.cross_validation or found.baseline:
         sections += ["## Tables 2 and 3: models tested on the simulated paths", "",
                      "Each model (Model i = trained on path i, one per seed) tested with seeded trials on every "
