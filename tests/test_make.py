@@ -27,9 +27,11 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
             "PAPER_MODEL_SEEDS=1", "PAPER_EPISODES=1", "PAPER_MODEL_EPISODES=1", "PAPER_TRIALS=1", "PAPER_REAL_TRIALS=1", f"PAPER_DIR={paper}"]
     done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=1800)  # ~3 min idle, 15 at load 14
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert done.stdout.startswith("plan of make paper") and "total: 15 trainings, 15 test jobs" in done.stdout
-    assert "study: 1/9 steps done (λ study last)" in done.stdout and "study: 4/9 steps done (smooth gains last)" in \
-        done.stdout and "study: 9/9 steps done" in done.stdout
+    assert done.stdout.startswith("plan of make paper") and "total: 15 trainings, 6 searches, 24 test jobs" in done.stdout
+    assert "study: 1/10 steps done (λ study last)" in done.stdout and "study: 2/10 steps done (fixed PID searches last)" \
+        in done.stdout and "study: 5/10 steps done (smooth gains last)" in done.stdout and "study: 10/10 steps done" in \
+        done.stdout
+    check_fixed_pid(paper / "fixed_pid", paper / "lambda" / "algo.lam=1__seed=0")
     smooth = {"caps": "CAPS (λ_T 7.5, λ_S 7.5, σ 0.025)", "residual": "residual gains (±0.25 of each range)",
               "residual_caps": "CAPS (λ_T 7.5, λ_S 7.5, σ 0.025) + residual gains (±0.25 of each range)",
               "auto_alpha": "learned temperature"}
@@ -47,7 +49,8 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     check_real_tables(paper / "real", paper / "real_tables")
     text = (paper / "RESULTS.md").read_text()
     assert (paper / "sb3" / "seed=0" / "sb3.json").is_file()  # SB3's SAC (a sweep trial), the same seed and budget
-    for heading in ("## Training over seeds", "## LSAC-PID vs SAC-PID (lambda)", "## Tables 2 and 3",
+    for heading in ("## Training over seeds", "## LSAC-PID vs SAC-PID (lambda)", "## The fixed PID by sampler",
+                    "## Tables 2 and 3",
                     "## Tables 4 and 5", "## Smooth gains and residual learning (against lambda: λ=1)", "## Compute",
                     "- trainings: 15 "):
         assert heading in text, heading
@@ -81,14 +84,37 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     assert n_csv > 40 and n_png > 10 and problems == []
 
 
+def check_fixed_pid(fixed: Path, lsac: Path) -> None:
+    """The fixed-PID step: the three samplers on path 2 at the learners' budget (the λ = 1 training's
+    env steps, or one episode's step limit above them), each tested; the best sampler's searches on
+    paths 1 and 3 and, randomised, on path 2; the study's gains file for paths 1-3 and the
+    robustness contenders' seed files."""
+    import yaml
+
+    with open(lsac / "metrics.csv", newline="") as f:
+        learners = int(list(csv.DictReader(f))[-1]["env_steps"])
+    with open(fixed / "nominal" / "searches.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    best = yaml.safe_load((fixed / "nominal" / "best.yaml").read_text())
+    sampler = best["path2"]["sampler"]
+    assert sorted((r["path"], r["sampler"]) for r in rows) == sorted(
+        [("path2", s) for s in ("random", "tpe", "cmaes")] + [("path1", sampler), ("path3", sampler)])
+    assert all(int(r["budget_steps"]) >= learners and r["trials"] == "1" for r in rows)
+    assert set(yaml.safe_load((fixed / "gains.yaml").read_text())) == {"path1", "path2", "path3"}
+    for kind in ("nominal", "randomized"):
+        entry = yaml.safe_load((fixed / kind / "seed=0.yaml").read_text())["path2"]
+        assert entry["search"]["sampler"] == sampler and entry["test"]["trials"] == 1
+    assert yaml.safe_load((fixed / "randomized" / "search-gains.yaml").read_text())["overrides"] == ["sim=randomized"]
+
+
 def check_residual_sweep(paper: Path) -> None:
     """The residual sweep records its centre file absolute (the workers find it, a rerun naming it
     either way is the same sweep: it skips the finished trial) and its run the six gains of path 2."""
     import yaml
 
-    gains = ROOT / "docs" / "baseline_plant" / "box_search_gains.yaml"  # PAPER_GAINS' default
+    gains = paper / "fixed_pid" / "gains.yaml"  # PAPER_GAINS' default: the study's own fixed PID
     [trial] = yaml.safe_load((paper / "residual" / "sweep.yaml").read_text())["trials"].values()
-    assert f"control.centre={gains}" in trial["overrides"]
+    assert f"control.centre={gains.resolve()}" in trial["overrides"]
     centre = yaml.safe_load((paper / "residual" / "seed=0" / "config.yaml").read_text())["control"]["centre"]
     assert centre == pytest.approx(list(yaml.safe_load(gains.read_text())["path2"]["gains"].values()), rel=1e-9)
     rerun = subprocess.run([str(Path(sys.executable).parent / "lsacpid"), "sweep-lambda", "algo.lam=1", "path=path2",

@@ -444,16 +444,21 @@ def test_the_study_plan_counts_jobs_and_projects_wall_time():
     from lsacpid.experiments import study_plan
 
     steps = study_plan.paper_steps(5, 3, 200, 400, 20, 10)
-    assert sum(s.trainings for s in steps) == 61 and sum(s.tests for s in steps) == 33
-    lam, smooth = steps[0], steps[3]
+    assert sum(s.trainings for s in steps) == 61 and sum(s.tests for s in steps) == 58
+    lam, fixed, smooth = steps[0], steps[1], steps[4]
+    # the fixed PID: 3 samplers x 5 seeds on path 2, paths 1 and 3, 5 randomised; each at the learners'
+    # env steps (200 episodes of 660) times a search step's measured CPU cost, and each search's test
+    assert fixed.searches == fixed.tests == 22 and fixed.cpu_s == pytest.approx(
+        22 * 200 * 660 * 916.6 / 418_743 + 22 * 20 * study_plan.TEST_S_PER_EPISODE)
     assert lam.cpu_s == pytest.approx(20 * 206 * 60 / 20)  # 20 trainings of the measured 10.3 CPU-min
     # the smooth-gains step: 10 CAPS trainings at 1.32 x that (CAPS's cost per update), 10 plain ones
     assert smooth.name == "smooth gains" and smooth.cpu_s == pytest.approx((10 * 1.32 + 10) * 206 * 60 / 20)
     assert lam.wall_s(2) == pytest.approx(lam.cpu_s / 2) and lam.wall_s(64) == pytest.approx(lam.cpu_s / 20)
     text = study_plan.plan_text(steps, [2, 64])
-    assert text.splitlines()[-1].startswith("  total: 61 trainings, 33 test jobs, 13.4 CPU-hours; wall 7.1 h on 2 workers")
+    assert text.splitlines()[-1].startswith("  total: 61 trainings, 22 searches, 58 test jobs, 15.4 CPU-hours; wall 8.1 h "
+                                            "on 2 workers")
     half = sum(s.wall_s(2) for s in steps[:1])
     line = study_plan.eta_line(steps, 2, 1, 2 * half, 0.0)  # twice as slow as planned
     left = 2 * sum(s.wall_s(2) for s in steps[1:])
-    assert line.startswith("study: 1/9 steps done (λ study last) in ") and f"about {left / 60:.0f} min left" in line
-    assert study_plan.main(["--workers", "0"]) == 2 and study_plan.main(["--after", "10", "--since", "0"]) == 2
+    assert line.startswith("study: 1/10 steps done (λ study last) in ") and f"about {left / 60:.0f} min left" in line
+    assert study_plan.main(["--workers", "0"]) == 2 and study_plan.main(["--after", "11", "--since", "0"]) == 2

@@ -160,7 +160,7 @@ def test_job(folder: str, path: str, overrides: tuple[str, ...], action: tuple[f
 # ---------------------------------------------------------------------------- the budget
 def learners_budget(sources: Sequence[Path]) -> tuple[int, str]:
     """The learners' budget: the median over the finished λ = 1 trainings of ``sources`` (sweep
-    folders: their finished trials with λ = 1; run folders: each, finished) of the env steps
+    folders: their finished trials with λ = 1; run folders: each, its budget spent) of the env steps
     spent in their training episodes (``metrics.csv``'s last ``env_steps``). Returns the budget
     and what it was computed from."""
     from lsacpid.config import load_run_config
@@ -182,11 +182,13 @@ def learners_budget(sources: Sequence[Path]) -> tuple[int, str]:
     steps, episodes = [], set()
     for r in runs:
         m = read_metrics_csv(r / rundir.METRICS_CSV)
-        planned = load_run_config(r).run.episodes
-        if len(m["episode"]) == 0 or (planned and len(m["episode"]) < planned):
-            raise ConfigError(f"--budget-from {r}: not finished ({len(m['episode'])} of {planned} episodes)")
-        steps.append(int(m["env_steps"][-1]))
-        episodes.add(len(m["episode"]))
+        n, spent = len(m["episode"]), int(m["env_steps"][-1]) if len(m["episode"]) else 0
+        budget = load_run_config(r).run
+        if not rundir.is_done(r) and not ((budget.episodes and n >= budget.episodes)
+                                          or (budget.env_steps and spent >= budget.env_steps)):
+            raise ConfigError(f"--budget-from {r}: not finished ({n} episodes, {spent} env steps)")
+        steps.append(spent)
+        episodes.add(n)
     budget = int(round(float(np.median(steps))))
     spent = "-".join(map(str, sorted(episodes)))
     return budget, (f"the median of {len(runs)} λ = 1 trainings' env steps in their {spent} training episodes "
@@ -203,17 +205,14 @@ def episode_steps(path: str, overrides: Sequence[str]) -> int:
 
 
 # ---------------------------------------------------------------------------- the rule
-def _iqm(values: Sequence[float]) -> seed_stats.Estimate:
-    return seed_stats.iqm(np.asarray(values, dtype=float).reshape(-1, 1))
-
-
-def sampler_scores(rows: Sequence[dict]) -> dict[str, dict[str, seed_stats.Estimate]]:
-    """Per sampler of one path's ``searches.csv`` rows: the IQM [95 % CI] over its seeds of the
-    test success rate and mean |e_m|, and of the env steps and CPU seconds spent."""
+def sampler_points(rows: Sequence[dict]) -> dict[str, dict[str, float]]:
+    """Per sampler of one path's ``searches.csv`` rows (in ``SAMPLERS`` order): its seeds and the
+    IQM over them of the test success rate and mean |e_m|, what ``RULE`` ranks by."""
     out = {}
     for s in sorted({r["sampler"] for r in rows}, key=_sampler_order):
         members = [r for r in rows if r["sampler"] == s]
-        out[s] = {k: _iqm([float(r[k]) for r in members]) for k in ("success_rate", "mean_abs_em", "env_steps", "cpu_s")}
+        out[s] = {"seeds": len(members), **{k: seed_stats.iqm_value(np.array([[float(r[k])] for r in members]))
+                                            for k in ("success_rate", "mean_abs_em")}}
     return out
 
 
@@ -223,8 +222,8 @@ def _sampler_order(s: str) -> int:
 
 def best_search(rows: Sequence[dict]) -> tuple[str, dict]:
     """``RULE`` on one path's ``searches.csv`` rows: the best sampler and its best search's row."""
-    scores = sampler_scores(rows)
-    sampler = min(scores, key=lambda s: (-scores[s]["success_rate"].iqm, scores[s]["mean_abs_em"].iqm, _sampler_order(s)))
+    points = sampler_points(rows)
+    sampler = min(points, key=lambda s: (-points[s]["success_rate"], points[s]["mean_abs_em"], _sampler_order(s)))
     members = [r for r in rows if r["sampler"] == sampler]
     row = min(members, key=lambda r: (-float(r["success_rate"]), float(r["mean_abs_em"]), int(r["seed"])))
     return sampler, row
@@ -423,10 +422,10 @@ def write_tables(out: Path, settings: Settings, save: Path | None) -> list[Path]
     for path in sorted({r["path"] for r in rows}):
         members = [r for r in rows if r["path"] == path]
         sampler, row = best_search(members)
-        scores = sampler_scores(members)
         best[path] = {"sampler": sampler, "seed": int(row["seed"]), "folder": row["folder"], "rule": RULE,
-                      "samplers": {s: {"seeds": e["success_rate"].n, "success_rate_iqm": round(e["success_rate"].iqm, 6),
-                                       "mean_abs_em_iqm": round(e["mean_abs_em"].iqm, 6)} for s, e in scores.items()}}
+                      "samplers": {s: {"seeds": e["seeds"], "success_rate_iqm": round(e["success_rate"], 6),
+                                       "mean_abs_em_iqm": round(e["mean_abs_em"], 6)}
+                                   for s, e in sampler_points(members).items()}}
         chosen[path] = entries[(path, sampler, int(row["seed"]))]
         for r in members:
             if r["sampler"] == sampler:

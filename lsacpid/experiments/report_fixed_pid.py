@@ -10,11 +10,24 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
 from lsacpid.experiments import seed_stats
-from lsacpid.experiments.fixed_pid import RULE, best_search, sampler_scores
+from lsacpid.experiments.fixed_pid import RULE, SAMPLERS, best_search
 from lsacpid.task.control import GAIN_NAMES
 
 TITLE = "## The fixed PID by sampler"
+
+
+def sampler_scores(rows: Sequence[dict]) -> dict[str, dict[str, seed_stats.Estimate]]:
+    """Per sampler of one path's rows: the IQM [95 % CI] over its seeds of the test success rate
+    and mean |e_m|, and of the env steps and CPU seconds its searches spent."""
+    out = {}
+    for s in sorted({r["sampler"] for r in rows}, key=lambda s: SAMPLERS.index(s) if s in SAMPLERS else len(SAMPLERS)):
+        members = [r for r in rows if r["sampler"] == s]
+        out[s] = {k: seed_stats.iqm(np.array([[float(r[k])] for r in members]))
+                  for k in ("success_rate", "mean_abs_em", "env_steps", "cpu_s")}
+    return out
 
 
 def _gains(row: dict) -> tuple[float, ...]:

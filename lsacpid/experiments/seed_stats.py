@@ -135,7 +135,8 @@ def _interval_estimates(scores: dict, func, reps: int) -> tuple[dict, dict]:
         np.random.set_state(state)
 
 
-def _iqm(x: np.ndarray) -> float:
+def iqm_value(x: np.ndarray) -> float:
+    """The IQM alone (rliable's ``aggregate_iqm``), without its bootstrap: what a rule ranks by."""
     from rliable import metrics
 
     return float(metrics.aggregate_iqm(x))
@@ -147,8 +148,8 @@ def iqm(scores: np.ndarray) -> Estimate:
     if n == 0:
         return Estimate(math.nan, math.nan, math.nan, 0)
     if n < MIN_SEEDS:
-        return Estimate(_iqm(scores), math.nan, math.nan, n)
-    point, interval = _interval_estimates({"x": scores}, lambda x: np.array([_iqm(x)]), REPS)
+        return Estimate(iqm_value(scores), math.nan, math.nan, n)
+    point, interval = _interval_estimates({"x": scores}, lambda x: np.array([iqm_value(x)]), REPS)
     return Estimate(float(point["x"][0]), float(interval["x"][0, 0]), float(interval["x"][1, 0]), n)
 
 
@@ -168,7 +169,7 @@ def improvement(x: np.ndarray, y: np.ndarray, higher_is_better: bool) -> Improve
         return np.array([metrics.probability_of_improvement(sign * a, sign * b)])
 
     def diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.array([_iqm(a) - _iqm(b)])
+        return np.array([iqm_value(a) - iqm_value(b)])
 
     p_value = 1.0 if np.array_equal(np.sort(x[:, 0]), np.sort(y[:, 0])) else float(
         mannwhitneyu(x[:, 0], y[:, 0], alternative="two-sided").pvalue)
