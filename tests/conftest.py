@@ -203,6 +203,12 @@ SLOW: dict[str, set[str]] = {
         "test_run_folder_has_the_projects_format",
         "test_sigterm_stops_at_an_episode_end_with_a_checkpoint_and_the_cli_resumes",
     },
+    "test_search_gains.py": {
+        "test_a_budget_from_the_learners_is_the_median_of_their_lambda_1_env_steps",
+        "test_an_interrupted_search_resumes_its_study",
+        "test_baseline_runs_each_path_as_a_job_with_the_same_table",
+        "test_searches_and_tests_every_sampler_and_seed_and_a_rerun_searches_nothing",
+    },
     "test_seed_stats.py": {
         "test_identical_groups_show_no_difference",
         "test_improvement_reads_better_for_higher_success_and_for_lower_convergence_episodes",
