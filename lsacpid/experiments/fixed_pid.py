@@ -17,7 +17,7 @@ Folder (``--out DIR``), one settings file and one folder per search:
   sampler's IQM over seeds;
 - ``DIR/seed=K.yaml``: per seed K, a gains file with each path's best sampler's seed-K gains.
 
-Jobs (``search_job``, ``test_job``: plain arguments, picklable) run on ``jobs.job_runner``: each in
+Jobs (``search_job``, ``evaluate_job``: plain arguments, picklable) run on ``jobs.job_runner``: each in
 a process of its own (or in this one for one local worker) or as a Ray task of one CPU. The
 searches run first, then the tests. A worker that dies costs only its job, started again once.
 
@@ -42,7 +42,7 @@ from lsacpid.errors import ConfigError, LsacpidError
 from lsacpid.experiments import seed_stats
 from lsacpid.experiments.jobs import JobDied, check_backend, job_runner
 from lsacpid.storage import rundir
-from lsacpid.storage.fileio import atomic_write_text, csv_reader, read_text, write_csv
+from lsacpid.storage.fileio import atomic_write_text, read_text, write_csv
 from lsacpid.storage.metrics import read_metrics_csv
 from lsacpid.task.control import GAIN_NAMES, action_from_gains, gains_from_action
 
@@ -93,7 +93,7 @@ def folder_name(path: str, sampler: str, seed: int) -> str:
     return f"path={Path(path).stem}__sampler={sampler}__seed={seed}"
 
 
-def test_csv_name(path: str, trials: int, seed: int) -> str:
+def trials_csv_name(path: str, trials: int, seed: int) -> str:
     return f"test_{Path(path).stem}__trials={trials}__seed={seed}.csv"
 
 
@@ -117,13 +117,12 @@ def search_job(folder: str, path: str, overrides: tuple[str, ...], sampler: str,
     out.mkdir(parents=True, exist_ok=True)
     cfg = compose([f"path={path}", *overrides])
     spec = SearchSpec(sampler, None, episodes, seed, budget_steps, f"sqlite:///{out.resolve() / STUDY_DB}", 1)
-    env = LineFollowEnv(env_config(cfg))
     search_envs, path_spec = fg.condition_envs(cfg, spec)
+    envs = search_envs or [LineFollowEnv(env_config(cfg))]
     try:
-        found = search_gains(search_envs or [env], path_spec, action_from_gains(fg.DEFAULT_GAINS, cfg.control),
-                             Path(cfg.path).stem)
+        found = search_gains(envs, path_spec, action_from_gains(fg.DEFAULT_GAINS, cfg.control), Path(cfg.path).stem)
     finally:
-        for e in (env, *search_envs):
+        for e in envs:
             e.close()
     write_csv(out / CANDIDATES_CSV, CANDIDATE_COLUMNS,
               [{"candidate": c.index, **{k: v for k, v in c.attrs().items() if k != "candidate"},
@@ -132,13 +131,13 @@ def search_job(folder: str, path: str, overrides: tuple[str, ...], sampler: str,
     best = found.candidates[0]
     result = {"path": Path(cfg.path).stem, "sampler": sampler, "seed": seed,
               "action": [float(x) for x in best.action],
-              "gains": [float(x) for x in gains_from_action(best.action, cfg.control)], "best_objective": round(objective_value(best), 6),
-              "search": fg.search_entry(found, spec, seed)}
+              "gains": [float(x) for x in gains_from_action(best.action, cfg.control)],
+              "best_objective": round(objective_value(best), 6), "search": fg.search_entry(found, spec, seed)}
     atomic_write_text(out / RESULT_FILE, yaml.safe_dump(result, sort_keys=False))
     return result
 
 
-def test_job(folder: str, path: str, overrides: tuple[str, ...], action: tuple[float, ...], trials: int,
+def evaluate_job(folder: str, path: str, overrides: tuple[str, ...], action: tuple[float, ...], trials: int,
              seed: int) -> dict[str, Any]:
     """One test (a job): the constant ``action`` on ``path`` (nominal plant), the runner's test
     trials, written to ``folder``'s test CSV; returns ``summarize``'s figures."""
@@ -153,7 +152,7 @@ def test_job(folder: str, path: str, overrides: tuple[str, ...], action: tuple[f
         rows = evaluate(env, fg.FixedGains(np.asarray(action)), trials, seed)
     finally:
         env.close()
-    write_csv(Path(folder) / test_csv_name(path, trials, seed), rundir.TEST_COLUMNS, rows)
+    write_csv(Path(folder) / trials_csv_name(path, trials, seed), rundir.TEST_COLUMNS, rows)
     return summarize(rows)
 
 
@@ -320,7 +319,7 @@ def run_search_gains(paths: Sequence[str], samplers: Sequence[str], seeds: int,
         runner = Runner(stack, backend, workers, address)
         runner.run(search_job, [(str(x.folder), x.path, *common, x.sampler, x.seed, x.budget_steps,
                                  settings.search_episodes) for x in todo], [x.label for x in todo], "search", searched)
-        untested = [x for x in searches if not (x.folder / test_csv_name(x.path, settings.trials, settings.seed)).is_file()]
+        untested = [x for x in searches if not (x.folder / trials_csv_name(x.path, settings.trials, settings.seed)).is_file()]
 
         finished: list[int] = []
 
@@ -329,7 +328,7 @@ def run_search_gains(paths: Sequence[str], samplers: Sequence[str], seeds: int,
             say(f"test {untested[k].label}: {s['successes']}/{s['trials']} success, mean |e_m| {s['mean_abs_em']:.3f} "
                 f"({len(finished)}/{len(untested)} tests done)")
 
-        runner.run(test_job, [(str(x.folder), x.path, *common, tuple(results[x]["action"]), settings.trials,
+        runner.run(evaluate_job, [(str(x.folder), x.path, *common, tuple(results[x]["action"]), settings.trials,
                                settings.seed) for x in untested], [x.label for x in untested], "test", tested)
     return write_tables(out, settings, save)
 
@@ -402,7 +401,7 @@ def write_tables(out: Path, settings: Settings, save: Path | None) -> list[Path]
     rows, entries, written = [], {}, []
     for folder in sorted(d for d in out.iterdir() if (d / RESULT_FILE).is_file()):
         result = _read_result(folder)
-        test = folder / test_csv_name(result["path"], settings.trials, settings.seed)
+        test = folder / trials_csv_name(result["path"], settings.trials, settings.seed)
         if not test.is_file():
             continue
         summary = summarize(read_test_csv(test))
