@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -450,6 +450,8 @@ def baseline_jobs(paths: Sequence[str], overrides: Sequence[str], policy: str, g
     order, ``on_result`` as each path finishes."""
     check_backend(backend, address)
     load = None if load is None else load.resolve()
+    if search is not None and search.storage and search.storage.startswith("sqlite:///"):  # a worker's cwd may differ
+        search = replace(search, storage=f"sqlite:///{Path(search.storage[len('sqlite:///'):]).resolve()}")
     jobs = [(_for_workers(p), list(overrides), policy, gains, load, search, episodes, seed) for p in paths]
     found: dict[int, tuple] = {}
     lost = []
