@@ -109,7 +109,7 @@ robustness: install
 #     (the median env steps of step 1's lambda = 1 trainings), the samplers random, tpe and cmaes x
 #     PAPER_SEEDS search seeds on path 2 (nominal/), each search's gains tested (PAPER_TRIALS trials);
 #     the best sampler by the rule of docs/paper_study.md (nominal/best.yaml) searched on paths 1 and 3
-#     (seed 0), giving fixed_pid/gains.yaml (paths 1-3: PAPER_GAINS' default), and with sim=randomized
+#     (seed 0, paths13/), giving fixed_pid/gains.yaml (paths 1-3: PAPER_GAINS' default), and with sim=randomized
 #     on path 2 over PAPER_SEEDS seeds (randomized/: the robust fixed PID of docs/conditions.md);
 #  3. the ablation: lambda = 1 with r_{t-1} in the observation (env.obs_prev_reward=true);
 #  4. SB3's SAC (sweep-lambda --trainer sb3: the runs train-sb3 writes) on the same env, config
@@ -150,9 +150,10 @@ paper: install
 	mkdir -p $(PAPER_DIR)
 	$(LSACPID) sweep-lambda algo.lam=0,0.35,1,1.5 path=path2 $(PAPER_SWEEP) --name lambda
 	@$(PAPER_PLAN) --after 1 --since $(PAPER_T0)
-	$(LSACPID) search-gains path2 --samplers random,tpe,cmaes --seeds $(PAPER_SEEDS) $(PAPER_SEARCH) --out $(PAPER_FIXED)/nominal
+	$(LSACPID) search-gains path2 --samplers random,tpe,cmaes --seeds $(PAPER_SEEDS) $(PAPER_SEARCH) --out $(PAPER_FIXED)/nominal \
+		--save $(PAPER_FIXED)/gains.yaml
 	$(LSACPID) search-gains path1,path3 --sampler-from $(PAPER_FIXED)/nominal --seeds 1 $(PAPER_SEARCH) \
-		--out $(PAPER_FIXED)/nominal --save $(PAPER_FIXED)/gains.yaml
+		--out $(PAPER_FIXED)/paths13 --save $(PAPER_FIXED)/gains.yaml
 	$(LSACPID) search-gains path2 sim=randomized --sampler-from $(PAPER_FIXED)/nominal --seeds $(PAPER_SEEDS) $(PAPER_SEARCH) \
 		--out $(PAPER_FIXED)/randomized
 	@$(PAPER_PLAN) --after 2 --since $(PAPER_T0)

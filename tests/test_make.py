@@ -93,17 +93,19 @@ def check_fixed_pid(fixed: Path, lsac: Path) -> None:
 
     with open(lsac / "metrics.csv", newline="") as f:
         learners = int(list(csv.DictReader(f))[-1]["env_steps"])
-    with open(fixed / "nominal" / "searches.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    best = yaml.safe_load((fixed / "nominal" / "best.yaml").read_text())
-    sampler = best["path2"]["sampler"]
-    assert sorted((r["path"], r["sampler"]) for r in rows) == sorted(
-        [("path2", s) for s in ("random", "tpe", "cmaes")] + [("path1", sampler), ("path3", sampler)])
-    assert all(int(r["budget_steps"]) >= learners and r["trials"] == "1" for r in rows)
-    assert set(yaml.safe_load((fixed / "gains.yaml").read_text())) == {"path1", "path2", "path3"}
-    for kind in ("nominal", "randomized"):
-        entry = yaml.safe_load((fixed / kind / "seed=0.yaml").read_text())["path2"]
-        assert entry["search"]["sampler"] == sampler and entry["test"]["trials"] == 1
+    rows = {}
+    for kind in ("nominal", "paths13", "randomized"):
+        with open(fixed / kind / "searches.csv", newline="") as f:
+            rows[kind] = list(csv.DictReader(f))
+    sampler = yaml.safe_load((fixed / "nominal" / "best.yaml").read_text())["path2"]["sampler"]
+    assert [(r["path"], r["sampler"]) for r in rows["nominal"]] == [("path2", s) for s in ("random", "tpe", "cmaes")]
+    assert [(r["path"], r["sampler"]) for r in rows["paths13"]] == [("path1", sampler), ("path3", sampler)]
+    assert [(r["path"], r["sampler"]) for r in rows["randomized"]] == [("path2", sampler)]
+    assert all(int(r["budget_steps"]) >= learners and r["trials"] == "1" for kind in rows for r in rows[kind])
+    assert list(yaml.safe_load((fixed / "gains.yaml").read_text())) == ["path1", "path2", "path3"]
+    for kind in ("nominal", "randomized"):  # the robustness contenders: tuned on path 2 alone
+        [(path, entry)] = yaml.safe_load((fixed / kind / "seed=0.yaml").read_text()).items()
+        assert path == "path2" and entry["search"]["sampler"] == sampler and entry["test"]["trials"] == 1
     assert yaml.safe_load((fixed / "randomized" / "search-gains.yaml").read_text())["overrides"] == ["sim=randomized"]
 
 

@@ -55,6 +55,7 @@ def test_searches_and_tests_every_sampler_and_seed_and_a_rerun_searches_nothing(
     best = yaml.safe_load((out / fixed_pid.BEST_FILE).read_text())["short_path"]
     sampler, row = fixed_pid.best_search(rows)
     assert (best["sampler"], best["seed"]) == (sampler, int(row["seed"])) and set(best["samplers"]) == {"random", "tpe"}
+    assert fixed_pid.sampler_from(out) == sampler  # --sampler-from: the one path that compared samplers
     for k in (0, 1):  # the best sampler's seed-K gains, for the robustness contenders
         seed_file = yaml.safe_load((out / f"seed={k}.yaml").read_text())
         assert seed_file["short_path"]["search"] == {**seed_file["short_path"]["search"], "sampler": sampler, "seed": k}
@@ -118,7 +119,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, short_path, a
     assert not out.exists()
 
 
-def test_other_settings_or_a_foreign_folder_are_refused(tmp_path, short_path):
+def test_other_settings_or_foreign_files_are_refused_and_save_merges_paths(tmp_path, short_path):
     foreign = tmp_path / "foreign"
     foreign.mkdir()
     (foreign / "mine.txt").write_text("not a search")
@@ -132,6 +133,14 @@ def test_other_settings_or_a_foreign_folder_are_refused(tmp_path, short_path):
     save = search(out, short_path, "--samplers", "random", "--seeds", "1", "--save", str(tmp_path / "theirs.yaml"))
     assert save.exit_code == 2 and "not written by search-gains" in save.output
     assert (tmp_path / "theirs.yaml").read_text() == "path2: {}\n"
+    gains = tmp_path / "gains.yaml"  # two folders' paths in one file, as make paper's paths 1-3
+    assert search(out, short_path, "--samplers", "random", "--seeds", "1", "--save", str(gains)).exit_code == 0
+    other = tmp_path / "other.yaml"
+    other.write_text(short_path.read_text())
+    done = runner.invoke(app, ["search-gains", str(other), "env.max_steps=30", "--budget-steps", "100", "--trials", "1",
+                               "--samplers", "random", "--seeds", "1", "--out", str(tmp_path / "o"), "--save", str(gains)])
+    assert done.exit_code == 0, done.output
+    assert list(yaml.safe_load(gains.read_text())) == ["other", "short_path"]
 
 
 def searches_rows(path: str = "path2") -> list[dict]:

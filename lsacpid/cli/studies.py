@@ -194,7 +194,7 @@ def search_gains(
     backend: Annotated[str, BACKEND_OPTION] = "local",
     address: Annotated[Optional[str], ADDRESS_OPTION] = None,
     out: Annotated[Path, typer.Option(help="Folder of the searches: one folder each, searches.csv, best.yaml, seed=K.yaml.")] = Path("runs/search_gains"),
-    save: Annotated[Optional[Path], typer.Option(help="Also write each path's best search's gains to this file (baseline --save format).")] = None,
+    save: Annotated[Optional[Path], typer.Option(help="Also write each path's best search's gains into this file (baseline --save format; its entries of other paths, from other --out folders, are kept).")] = None,
 ) -> None:
     """Search constant PID gains for each path x sampler x seed at one env-step budget, and test
     each search's best gains; every search and every test is a job on the backend.

@@ -15,7 +15,9 @@ Folder (``--out DIR``), one settings file and one folder per search:
 - ``DIR/searches.csv``: one row per finished and tested search of the folder (``COLUMNS``);
 - ``DIR/best.yaml``: per path, the best sampler and its best search by ``RULE``, with each
   sampler's IQM over seeds;
-- ``DIR/seed=K.yaml``: per seed K, a gains file with each path's best sampler's seed-K gains.
+- ``DIR/seed=K.yaml``: per seed K, a gains file with each path's best sampler's seed-K gains;
+- ``--save F``: each path's best search's gains, merged into F (the entries of other paths,
+  written there from other folders, are kept).
 
 Jobs (``search_job``, ``evaluate_job``: plain arguments, picklable) run on ``jobs.job_runner``: each in
 a process of its own (or in this one for one local worker) or as a Ray task of one CPU. The
@@ -297,7 +299,7 @@ def run_search_gains(paths: Sequence[str], samplers: Sequence[str], seeds: int,
     check_backend(backend, address)
     check_folder(out, settings)
     if save is not None:
-        check_save(save, out)
+        check_save(save)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / SETTINGS_FILE, settings.text())
     searches = [Search(_for_workers(p), s, k, out / folder_name(p, s, k), budgets[p]) for p in paths
@@ -374,16 +376,24 @@ def _read_result(folder: Path) -> dict[str, Any]:
     return yaml.safe_load(read_text(folder / RESULT_FILE))
 
 
-SAVE_HEAD = "# written by `lsacpid search-gains --out {out} --save`: each path's best search (best.yaml)\n"
+SAVE_HEAD = "# written by `lsacpid search-gains --save`: per path, the best search of an --out folder (its best.yaml)\n"
 
 
-def check_save(save: Path, out: Path) -> None:
-    """``--save`` must be a .yaml file in an existing folder; an existing one is replaced only if
-    ``search-gains --out OUT`` wrote it."""
+def check_save(save: Path) -> None:
+    """``--save`` must be a .yaml file in an existing folder; an existing one must be one that
+    ``search-gains --save`` wrote (its entries of other paths are kept)."""
     if save.suffix not in (".yaml", ".yml") or not save.parent.is_dir() or save.is_dir():
         raise LsacpidError(f"--save: expected a .yaml file name in an existing folder, got {save}")
-    if save.exists() and SAVE_HEAD.format(out=out.resolve()) not in read_text(save):
-        raise LsacpidError(f"--save: {save} exists and was not written by search-gains --out {out}; not replaced")
+    if save.exists() and not read_text(save).startswith(SAVE_HEAD):
+        raise LsacpidError(f"--save: {save} exists and was not written by search-gains --save; not replaced")
+
+
+def save_gains(save: Path, chosen: dict[str, dict]) -> None:
+    """Write ``chosen`` (path -> gains entry) into ``save``, keeping the entries it holds of other
+    paths (another ``--out`` folder's), paths in name order."""
+    old = yaml.safe_load(read_text(save)) if save.exists() else None
+    entries = {**(old if isinstance(old, dict) else {}), **chosen}
+    atomic_write_text(save, SAVE_HEAD + fg.gains_file_text(dict(sorted(entries.items()))))
 
 
 def _gains_entry(result: dict, summary: dict) -> dict[str, Any]:
@@ -435,10 +445,9 @@ def write_tables(out: Path, settings: Settings, save: Path | None) -> list[Path]
         atomic_write_text(out / f"seed={seed}.yaml", fg.gains_file_text(seed_entries))
         written.append(out / f"seed={seed}.yaml")
     if save is not None:
-        atomic_write_text(save, SAVE_HEAD.format(out=out.resolve()) + fg.gains_file_text(chosen))
+        save_gains(save, chosen)
         written.append(save)
     return written
-
 
 
 def baseline_jobs(paths: Sequence[str], overrides: Sequence[str], policy: str, gains: tuple[str, bool] | None,
