@@ -150,6 +150,7 @@ paper: install
 	mkdir -p $(PAPER_DIR)
 	$(LSACPID) sweep-lambda algo.lam=0,0.35,1,1.5 path=path2 $(PAPER_SWEEP) --name lambda
 	@$(PAPER_PLAN) --after 1 --since $(PAPER_T0)
+	mkdir -p $(PAPER_FIXED)
 	$(LSACPID) search-gains path2 --samplers random,tpe,cmaes --seeds $(PAPER_SEEDS) $(PAPER_SEARCH) --out $(PAPER_FIXED)/nominal \
 		--save $(PAPER_FIXED)/gains.yaml
 	$(LSACPID) search-gains path1,path3 --sampler-from $(PAPER_FIXED)/nominal --seeds 1 $(PAPER_SEARCH) \
