@@ -145,14 +145,15 @@ def test_other_settings_or_foreign_files_are_refused_and_save_merges_paths(tmp_p
 
 def searches_rows(path: str = "path2") -> list[dict]:
     """A searches.csv of 3 samplers x 3 seeds: tpe laps most, random and cmaes tie on success
-    (cmaes tracks better), so tpe is best; its best seed laps 20/20."""
+    (cmaes tracks better), so tpe is best; its seed 1 laps 20/20 in the test, but its seed 2 scored
+    best in its own search."""
     success = {"random": (0.9, 0.8, 0.85), "tpe": (0.95, 1.0, 0.9), "cmaes": (0.9, 0.8, 0.85)}
     em = {"random": 0.08, "tpe": 0.07, "cmaes": 0.06}
     rows = []
     for s, rates in success.items():
         for k, rate in enumerate(rates):
             rows.append({"path": path, "sampler": s, "seed": k, "budget_steps": 132000, "env_steps": 132500 + k,
-                         "cpu_s": 250.0 + k, "candidates": 140, "best_objective": 3.0, "trials": 20,
+                         "cpu_s": 250.0 + k, "candidates": 140, "best_objective": 3.0 + k / 100, "trials": 20,
                          "successes": int(rate * 20), "success_rate": rate, "mean_abs_em": em[s] + k / 1000,
                          "mean_steps": 820, **{n: 1.0 + k + 0.5 * (s == "tpe") for n in GAIN_NAMES},
                          "overrides": "", "folder": f"path={path}__sampler={s}__seed={k}"})
@@ -162,7 +163,7 @@ def searches_rows(path: str = "path2") -> list[dict]:
 def test_the_rule_picks_the_highest_iqm_success_then_the_lowest_iqm_error():
     rows = searches_rows()
     sampler, best = fixed_pid.best_search(rows)
-    assert (sampler, best["seed"]) == ("tpe", 1)
+    assert (sampler, best["seed"]) == ("tpe", 2)  # the search's own score picks the seed, not the test
     tie = [r for r in rows if r["sampler"] != "tpe"]  # random and cmaes: equal success, cmaes's |e_m| lower
     assert fixed_pid.best_search(tie)[0] == "cmaes"
 
@@ -175,9 +176,9 @@ def test_report_section_gives_each_samplers_iqm_the_best_one_and_the_tables_gain
     searches = tmp_path / "searches.csv"
     write_csv(searches, fixed_pid.COLUMNS, searches_rows())
     baseline = tmp_path / "baseline.csv"
-    tpe1 = {n: 2.5 for n in GAIN_NAMES}  # the best search's gains (tpe, seed 1)
+    tpe2 = {n: 3.5 for n in GAIN_NAMES}  # the best search's gains (tpe, seed 2: the best search objective)
     write_csv(baseline, BASELINE_COLUMNS, [{"path": "path2", "policy": "constant", "trials": 20, "successes": 20,
-                                            "success_rate": 1.0, "mean_abs_em": 0.07, "mean_steps": 820, **tpe1}])
+                                            "success_rate": 1.0, "mean_abs_em": 0.07, "mean_steps": 820, **tpe2}])
     out = tmp_path / "RESULTS.md"
     report.write_report([searches, baseline], out)
     text = out.read_text()
@@ -186,8 +187,8 @@ def test_report_section_gives_each_samplers_iqm_the_best_one_and_the_tables_gain
     table = {line.split(" | ")[0]: line for line in section.splitlines() if line.startswith("| ")}
     assert table["| tpe"].startswith(f"| tpe | 3 | {iqm} |") and table["| tpe"].endswith("| best |")
     assert table["| random"].endswith("|  |") and table["| cmaes"].endswith("|  |")
-    assert "Best sampler on path2: tpe (of 3); its best search: seed 1, 20/20 test laps" in section
-    assert "has on path2 the gains of this best search (tpe, seed 1)" in section
+    assert "Best sampler on path2: tpe (of 3); its best search: seed 2, 18/20 test laps" in section
+    assert "has on path2 the gains of this best search (tpe, seed 2)" in section
     assert "budget 132000 env steps per search" in section and "search-gains table" in text
 
 

@@ -58,8 +58,9 @@ CANDIDATE_COLUMNS = ("candidate", "successes", "tried", "progress", "mean_abs_em
                      "objective", *PARAMS)
 #: How the best sampler of a path and its best search are chosen, fixed before any result.
 RULE = ("the sampler with the highest IQM over its search seeds of the test success rate, ties broken by the "
-        "lowest IQM of the test mean |e_m|, then by the order random, tpe, cmaes; its best search by the same "
-        "rule on the one search's test (then the lowest seed)")
+        "lowest IQM of the test mean |e_m|, then by the order random, tpe, cmaes; its best search by the "
+        "search's own score, the highest best objective over the search trials (then the lowest seed), so that "
+        "the gains are not picked on the test trials they are then reported on")
 
 
 @dataclass(frozen=True)
@@ -226,7 +227,7 @@ def best_search(rows: Sequence[dict]) -> tuple[str, dict]:
     points = sampler_points(rows)
     sampler = min(points, key=lambda s: (-points[s]["success_rate"], points[s]["mean_abs_em"], _sampler_order(s)))
     members = [r for r in rows if r["sampler"] == sampler]
-    row = min(members, key=lambda r: (-float(r["success_rate"]), float(r["mean_abs_em"]), int(r["seed"])))
+    row = min(members, key=lambda r: (-float(r["best_objective"]), int(r["seed"])))
     return sampler, row
 
 
