@@ -112,13 +112,19 @@ robustness: install
 #     seeds, one sweep each: CAPS (algo=lsac_caps), residual gains around PAPER_GAINS
 #     (control.centre; its path-2 gains, the fixed PID's), both, and the learned temperature
 #     (algo.auto_alpha=true);
-#  5. Models 1-3 over PAPER_MODEL_SEEDS seeds of PAPER_MODEL_EPISODES episodes (400, the shipped
+#  5. robustness (issue 25, docs/conditions.md): LSAC (lambda = 1) and SAC (lambda = 0) trained
+#     domain-randomised (sim=randomized), the same budget and seeds (randomized/); then make
+#     robustness on PAPER_ROBUST_GRID x paths 1-3, PAPER_ROBUST_TRIALS trials each, of the six
+#     contenders of every seed: the lambda study's and the randomised sweep's lambda = 1 and 0 runs
+#     and the fixed PIDs tuned nominal and randomised, fixed_pid/{nominal,randomized}/seed=K.yaml
+#     (robustness/robustness.{csv,md,png});
+#  6. Models 1-3 over PAPER_MODEL_SEEDS seeds of PAPER_MODEL_EPISODES episodes (400, the shipped
 #     models' budget: seed 0 is the shipped model) tested on every path (make tables: Tables 2-3);
-#  6. Tables 4-5 (make real-tables: LSAC-PID and SAC-PID Model 2 of PAPER_MODEL_EPISODES, seed 0);
-#  7. the fixed-gain PID (lsacpid baseline --load PAPER_GAINS) on paths 1-3;
-#  8. the six gains along one test lap of Model 2 (lsacpid plot-gains: the lambda study's seed-0
+#  7. Tables 4-5 (make real-tables: LSAC-PID and SAC-PID Model 2 of PAPER_MODEL_EPISODES, seed 0);
+#  8. the fixed-gain PID (lsacpid baseline --load PAPER_GAINS) on paths 1-3;
+#  9. the six gains along one test lap of Model 2 (lsacpid plot-gains: the lambda study's seed-0
 #     LSAC and SAC, SB3's seed 0 and the fixed PID on path 2);
-#  9. lsacpid report: PAPER_OUT (default PAPER_DIR/RESULTS.md) and its figures beside it.
+# 10. lsacpid report: PAPER_OUT (default PAPER_DIR/RESULTS.md) and its figures beside it.
 # It first prints its plan (jobs, CPU-hours, wall hours on PAPER_WORKERS; lsacpid.experiments.study_plan).
 # Every training and test job runs on PAPER_BACKEND (above). Cost (measured) and details: docs/paper_study.md.
 PAPER_SEEDS          ?= 5
@@ -131,11 +137,21 @@ PAPER_WORKERS        ?= 2
 PAPER_DIR            ?= runs/paper
 PAPER_GAINS          ?= $(REAL_GAINS)
 PAPER_OUT            ?= $(PAPER_DIR)/RESULTS.md
+# The robustness study's grid and trials per condition and path, pre-registered (docs/conditions.md,
+# "The contenders"); a smaller grid (e.g. smoke) is for a reduced check only.
+PAPER_ROBUST_GRID    ?= robustness
+PAPER_ROBUST_TRIALS  ?= 10
+# Its contenders, per seed K: LSAC and SAC trained nominal (the lambda study's runs) and randomised,
+# and the fixed PIDs tuned nominal and randomised (the files of the fixed-PID search step).
+PAPER_ROBUST_CONTROLLERS = $(strip $(foreach s,$(call seeds,$(PAPER_SEEDS)),$(foreach d,lambda randomized,\
+	$(foreach l,1 0,$(PAPER_DIR)/$(d)/algo.lam=$(l)__seed=$(s))) \
+	$(foreach t,nominal randomized,$(PAPER_DIR)/fixed_pid/$(t)/seed=$(s).yaml)))
 LSACPID              := $(VENV)/bin/lsacpid
 PAPER_SWEEP          := run.episodes=$(PAPER_EPISODES) --seeds $(PAPER_SEEDS) --workers $(PAPER_WORKERS) --root $(PAPER_DIR) $(BACKEND_ARGS)
 PAPER_PLAN           := $(PY) -m lsacpid.experiments.study_plan --seeds $(PAPER_SEEDS) --model-seeds $(PAPER_MODEL_SEEDS) \
 	--episodes $(PAPER_EPISODES) --model-episodes $(PAPER_MODEL_EPISODES) --trials $(PAPER_TRIALS) \
-	--real-trials $(PAPER_REAL_TRIALS) --workers $(PAPER_WORKERS)
+	--real-trials $(PAPER_REAL_TRIALS) --robust-grid $(PAPER_ROBUST_GRID) --robust-trials $(PAPER_ROBUST_TRIALS) \
+	--workers $(PAPER_WORKERS)
 PAPER_T0             := $(shell date +%s)
 paper: install
 	@$(PAPER_PLAN)
@@ -152,22 +168,28 @@ paper: install
 		--name residual_caps
 	$(LSACPID) sweep-lambda algo.lam=1 path=path2 algo.auto_alpha=true $(PAPER_SWEEP) --name auto_alpha
 	@$(PAPER_PLAN) --after 4 --since $(PAPER_T0)
+	$(LSACPID) sweep-lambda algo.lam=1,0 path=path2 sim=randomized $(PAPER_SWEEP) --name randomized
+	@$(PAPER_PLAN) --after 5 --since $(PAPER_T0)
+	$(MAKE) --no-print-directory robustness ROBUST_CONTROLLERS="$(PAPER_ROBUST_CONTROLLERS)" ROBUST_GRID=$(PAPER_ROBUST_GRID) \
+		ROBUST_PATHS=path1,path2,path3 ROBUST_TRIALS=$(PAPER_ROBUST_TRIALS) ROBUST_WORKERS=$(PAPER_WORKERS) \
+		ROBUST_OUT=$(PAPER_DIR)/robustness
+	@$(PAPER_PLAN) --after 6 --since $(PAPER_T0)
 	$(MAKE) --no-print-directory tables TABLES_SEEDS=$(PAPER_MODEL_SEEDS) TABLES_EPISODES=$(PAPER_MODEL_EPISODES) \
 		TABLES_TRIALS=$(PAPER_TRIALS) TABLES_WORKERS=$(PAPER_WORKERS) TABLES_DIR=$(PAPER_DIR)/tables
-	@$(PAPER_PLAN) --after 6 --since $(PAPER_T0)
+	@$(PAPER_PLAN) --after 8 --since $(PAPER_T0)
 	$(MAKE) --no-print-directory real-tables REAL_EPISODES=$(PAPER_MODEL_EPISODES) REAL_TRIALS=$(PAPER_REAL_TRIALS) \
 		REAL_WORKERS=$(PAPER_WORKERS) REAL_GAINS=$(PAPER_GAINS) REAL_DIR=$(PAPER_DIR)/real REAL_OUT=$(PAPER_DIR)/real_tables
-	@$(PAPER_PLAN) --after 8 --since $(PAPER_T0)
+	@$(PAPER_PLAN) --after 10 --since $(PAPER_T0)
 	test -f $(PAPER_DIR)/baseline.csv || $(LSACPID) baseline path1,path2,path3 --load $(PAPER_GAINS) \
 		--episodes $(PAPER_TRIALS) --csv $(PAPER_DIR)/baseline.csv
-	@$(PAPER_PLAN) --after 9 --since $(PAPER_T0)
+	@$(PAPER_PLAN) --after 11 --since $(PAPER_T0)
 	test -f $(PAPER_DIR)/gains.png || $(LSACPID) plot-gains $(PAPER_DIR)/lambda/algo.lam=1__seed=0 \
 		$(PAPER_DIR)/lambda/algo.lam=0__seed=0 $(PAPER_DIR)/sb3/seed=0 --path path2 --baseline-gains $(PAPER_GAINS) \
 		--out $(PAPER_DIR)/gains.png
 	$(LSACPID) report $(PAPER_DIR)/lambda $(PAPER_DIR)/obs_prev_reward $(PAPER_DIR)/sb3 $(PAPER_DIR)/caps \
 		$(PAPER_DIR)/residual $(PAPER_DIR)/residual_caps $(PAPER_DIR)/auto_alpha $(PAPER_DIR)/tables $(PAPER_DIR)/real \
 		$(PAPER_DIR)/tables/tables.csv $(PAPER_DIR)/baseline.csv $(PAPER_DIR)/real_tables.csv \
-		$(PAPER_DIR)/real_tables_tracking_error.png $(PAPER_DIR)/gains.png --out $(PAPER_OUT) --force
+		$(PAPER_DIR)/real_tables_tracking_error.png $(PAPER_DIR)/gains.png $(PAPER_DIR)/robustness --out $(PAPER_OUT) --force
 
 bench: install
 	for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

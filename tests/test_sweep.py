@@ -443,17 +443,22 @@ def test_local_backend_takes_no_address(tmp_path):
 def test_the_study_plan_counts_jobs_and_projects_wall_time():
     from lsacpid.experiments import study_plan
 
-    steps = study_plan.paper_steps(5, 3, 200, 400, 20, 10)
-    assert sum(s.trainings for s in steps) == 61 and sum(s.tests for s in steps) == 33
-    lam, smooth = steps[0], steps[3]
+    steps = study_plan.paper_steps(5, 3, 200, 400, 20, 10, 16, 10)
+    assert sum(s.trainings for s in steps) == 71 and sum(s.tests for s in steps) == 1473
+    lam, smooth, randomised, robust = steps[0], steps[3], steps[4], steps[5]
     assert lam.cpu_s == pytest.approx(20 * 206 * 60 / 20)  # 20 trainings of the measured 10.3 CPU-min
     # the smooth-gains step: 10 CAPS trainings at 1.32 x that (CAPS's cost per update), 10 plain ones
     assert smooth.name == "smooth gains" and smooth.cpu_s == pytest.approx((10 * 1.32 + 10) * 206 * 60 / 20)
+    # robustness: LSAC and SAC trained randomised at the λ-study rate, then 6 contenders x 5 seeds on
+    # 16 conditions x 3 paths, one job each (its start and 10 test episodes)
+    assert randomised.trainings == 10 and randomised.cpu_s == pytest.approx(10 * 206 * 60 / 20)
+    assert robust.tests == 1440 and robust.cpu_s == pytest.approx(1440 * (3.1 + 10 * 20 * 60 / 700))
     assert lam.wall_s(2) == pytest.approx(lam.cpu_s / 2) and lam.wall_s(64) == pytest.approx(lam.cpu_s / 20)
     text = study_plan.plan_text(steps, [2, 64])
-    assert text.splitlines()[-1].startswith("  total: 61 trainings, 33 test jobs, 13.4 CPU-hours; wall 7.1 h on 2 workers")
+    assert text.splitlines()[-1].startswith("  total: 71 trainings, 1473 test jobs, 23.2 CPU-hours; wall 12.0 h on 2 workers")
     half = sum(s.wall_s(2) for s in steps[:1])
     line = study_plan.eta_line(steps, 2, 1, 2 * half, 0.0)  # twice as slow as planned
     left = 2 * sum(s.wall_s(2) for s in steps[1:])
-    assert line.startswith("study: 1/9 steps done (λ study last) in ") and f"about {left / 60:.0f} min left" in line
-    assert study_plan.main(["--workers", "0"]) == 2 and study_plan.main(["--after", "10", "--since", "0"]) == 2
+    assert line.startswith("study: 1/11 steps done (λ study last) in ") and f"about {left / 60:.0f} min left" in line
+    assert study_plan.main(["--workers", "0"]) == 2 and study_plan.main(["--after", "12", "--since", "0"]) == 2
+    assert study_plan.main(["--robust-grid", "nosuch"]) == 2

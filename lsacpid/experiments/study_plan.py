@@ -4,7 +4,8 @@ and the wall hours on N workers, from the per-job costs measured on the full stu
 2-core machine).
 
     python -m lsacpid.experiments.study_plan --seeds 5 --model-seeds 3 --episodes 200 \\
-        --model-episodes 400 --trials 20 --real-trials 10 --workers 2,8,32,64
+        --model-episodes 400 --trials 20 --real-trials 10 --robust-grid robustness \\
+        --robust-trials 10 --workers 2,8,32,64
 
 Each step of ``make paper`` waits for the one before, so the wall time is the sum over steps of
 each step's makespan on N workers (longest job first onto the least loaded worker); a step's
@@ -26,6 +27,9 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from lsacpid.errors import LsacpidError
+from lsacpid.sim import conditions
+
 #: CPU seconds per training episode, measured (docs/paper_study.md, "What has run"): our agent
 #: 206 min for 20 trainings x 200 episodes; SB3's SAC 102 min for 5 x 200; Models 1-3 at 400
 #: episodes 102 min for 6 x 400 (later episodes are whole laps, but fewer fail early).
@@ -37,6 +41,16 @@ LSAC_S_PER_EPISODE_400 = 102 * 60 / (6 * 400)
 TEST_S_PER_EPISODE = 20 * 60 / 700
 #: The paper's λ values, paths and real paths (the Makefile's ``paper`` target).
 LAMBDAS, PATHS, REAL_TEST_JOBS, REAL_BASELINE_PATHS = 4, 3, 6, 4
+#: The robustness step (issue 25, docs/conditions.md): two randomised sweeps (λ = 1 and 0,
+#: ``sim=randomized``) projected at the λ-study rate (the per-episode environment rebuild under a
+#: drawn condition measured 0.035 CPU s, about 1 % of that rate's 3.1 s per episode; a drawn
+#: condition can make episodes longer or shorter, which is not measured yet), then six contenders
+#: per seed (those four learned runs and the two fixed PIDs) tested on every condition of the
+#: grid and every path, one job each. A robustness job is a fresh process: ``TEST_JOB_S`` is its
+#: start (importing torch and lsacpid, measured 3.1 CPU s on this machine, 2026-12-20), and its
+#: episodes cost ``TEST_S_PER_EPISODE`` (a quick check on the default plant gives less: 5 test
+#: laps of path 2 cost 1.3 CPU s each for the fixed PID and 2.0 for shipped Model 2, under load).
+RANDOMIZED_SWEEPS, ROBUST_CONTENDERS, TEST_JOB_S = 2, 6, 3.1
 #: The smooth-gains step's sweeps with CAPS (``caps``, ``residual_caps``) and without it
 #: (``residual``, ``auto_alpha``), and CAPS's cost per update against the plain one
 #: (``bench/bench_caps.py``, docs/BENCHMARKS.md: 6.46 against 4.90 ms). A CAPS training is
@@ -75,15 +89,19 @@ def lsac_s(episodes: int) -> float:
 
 
 def paper_steps(seeds: int, model_seeds: int, episodes: int, model_episodes: int, trials: int,
-                real_trials: int) -> list[Step]:
-    """The steps of ``make paper`` with these knobs (the Makefile's PAPER_* variables)."""
+                real_trials: int, robust_conditions: int, robust_trials: int) -> list[Step]:
+    """The steps of ``make paper`` with these knobs (the Makefile's PAPER_* variables;
+    ``robust_conditions`` is the size of PAPER_ROBUST_GRID)."""
     test = TEST_S_PER_EPISODE
+    robust_jobs = ROBUST_CONTENDERS * seeds * robust_conditions * PATHS
     return [
         Step("λ study", LAMBDAS * seeds, 0, (lsac_s(episodes),) * (LAMBDAS * seeds)),
         Step("ablation", seeds, 0, (lsac_s(episodes),) * seeds),
         Step("SB3's SAC", seeds, 0, (episodes * SB3_S_PER_EPISODE_200,) * seeds),
         Step("smooth gains", (CAPS_SWEEPS + PLAIN_SWEEPS) * seeds, 0,
              (CAPS_UPDATE_FACTOR * lsac_s(episodes),) * (CAPS_SWEEPS * seeds) + (lsac_s(episodes),) * (PLAIN_SWEEPS * seeds)),
+        Step("randomised", RANDOMIZED_SWEEPS * seeds, 0, (lsac_s(episodes),) * (RANDOMIZED_SWEEPS * seeds)),
+        Step("robustness tests", 0, robust_jobs, (TEST_JOB_S + robust_trials * test,) * robust_jobs),
         Step("Models 1-3", PATHS * model_seeds, 0, (lsac_s(model_episodes),) * (PATHS * model_seeds)),
         Step("Tables 2-3 tests", 0, PATHS * model_seeds * PATHS, (trials * test,) * (PATHS * model_seeds * PATHS)),
         Step("Tables 4-5 models", 2, 0, (lsac_s(model_episodes),) * 2),
@@ -130,6 +148,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, default in (("seeds", 5), ("model-seeds", 3), ("episodes", 200), ("model-episodes", 400),
                           ("trials", 20), ("real-trials", 10)):
         parser.add_argument(f"--{name}", type=int, default=default)
+    parser.add_argument("--robust-trials", type=int, default=10)
+    parser.add_argument("--robust-grid", default="robustness", help="the robustness grid (configs/conditions/NAME.yaml or a file)")
     parser.add_argument("--workers", default="2", help="comma-separated worker counts (e.g. 2,8,32,64)")
     parser.add_argument("--after", type=int, default=None, help="plan steps done: print the ETA line instead")
     parser.add_argument("--since", type=float, default=None, help="Unix time the study started (with --after)")
@@ -138,12 +158,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         workers = [int(w) for w in args.workers.split(",")]
     except ValueError:
         workers = []
-    values = (args.seeds, args.model_seeds, args.episodes, args.model_episodes, args.trials, args.real_trials)
+    values = (args.seeds, args.model_seeds, args.episodes, args.model_episodes, args.trials, args.real_trials,
+              args.robust_trials)
     if not workers or min(workers) < 1 or min(values) < 1:
         print(f"error: --workers must be positive integers and every count >= 1, got {args.workers!r} and {values}",
               file=sys.stderr)
         return 2
-    steps = paper_steps(*values)
+    try:
+        grid = conditions.load_grid(args.robust_grid)
+    except LsacpidError as exc:
+        print(f"error: --robust-grid: {exc}", file=sys.stderr)
+        return 2
+    steps = paper_steps(*values[:-1], len(grid), args.robust_trials)
     if args.after is not None:
         if not 1 <= args.after <= len(steps) or args.since is None:
             print(f"error: --after must be 1..{len(steps)}, with --since", file=sys.stderr)
