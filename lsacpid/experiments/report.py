@@ -16,6 +16,8 @@ Inputs (each classified by what it is, all read before anything is written):
 - ``cross-validate``'s ``OUT.csv``: Tables 2 and 3 (each model on each path, over seeds);
 - ``real-tables``' ``OUT.csv``: Tables 4 and 5;
 - ``baseline --csv``'s file: the fixed-gain PID row beside Tables 2 and 3;
+- ``robustness``' folder (or its ``robustness.csv``): the robustness section, contenders over
+  seeds per operating condition and its verdict (``report_robustness``);
 - a PNG written by another command (e.g. ``real-tables``' tracking-error figure): copied and
   linked.
 
@@ -31,7 +33,7 @@ was written with. It holds no date, so that the same inputs give the same file.
 
 It opens with a **Summary**: one generated sentence per finding (the λ study, LSAC vs SAC, ours
 vs SB3, learned vs fixed gains, the mecanum robot and the real paths, smooth gains and residual
-learning), each a verdict with its
+learning, robustness), each a verdict with its
 numbers and 95 % intervals; a comparison with fewer than ``seed_stats.MIN_SEEDS`` seeds a side
 gets its values only, no test. Each input run's training code (``code.json``,
 ``lsacpid.training.provenance``) is compared with the code the report runs with: inputs trained
@@ -54,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from lsacpid.errors import LsacpidError
-from lsacpid.experiments import paper, seed_stats
+from lsacpid.experiments import paper, report_robustness, seed_stats
 from lsacpid.experiments.sweep_trials import LAMBDA_KEY
 from lsacpid.storage import rundir
 from lsacpid.storage.fileio import csv_reader
@@ -100,6 +102,7 @@ class Inputs:
     real_tables: list[dict] = field(default_factory=list)
     baseline: list[dict] = field(default_factory=list)
     figures: list[Path] = field(default_factory=list)
+    robustness: list[report_robustness.Study] = field(default_factory=list)
     sources: list[tuple[str, str, list[Path]]] = field(default_factory=list)  # (input, what it is, its runs)
 
 
@@ -203,6 +206,10 @@ def read_inputs(paths: Sequence[Path]) -> Inputs:
         elif p.is_dir() and (p / rundir.METRICS_CSV).is_file():
             found.groups.append(_group(p.name, {}, [p]))
             found.sources.append((str(p), "run folder", [p]))
+        elif report_robustness.table_file(p) is not None:
+            study = report_robustness.read(p)
+            found.robustness.append(study)
+            found.sources.append((str(p), f"robustness table, {len(study.contenders)} contenders", study.runs))
         elif p.is_dir() and (runs := [d for d in sorted(p.iterdir()) if (d / rundir.METRICS_CSV).is_file()]):
             found.groups.append(_group(p.name, {}, runs))
             found.sources.append((str(p), f"folder of {len(runs)} run folders", runs))
@@ -215,7 +222,7 @@ def read_inputs(paths: Sequence[Path]) -> Inputs:
             found.sources.append((str(p), "figure", []))
         else:
             raise LsacpidError(f"{p}: not a sweep folder, run folder, folder of run folders, table CSV "
-                               "(cross-validate, real-tables, baseline --csv) or PNG figure")
+                               "(cross-validate, real-tables, baseline --csv, robustness) or PNG figure")
     return found
 
 
@@ -726,8 +733,8 @@ def transfer_sentences(rows: Sequence[dict]) -> list[str]:
 
 
 def summary_sentences(found: Inputs) -> list[str]:
-    """The Summary: at most 8 generated verdicts, in the order the paper makes its claims, then
-    the smooth-gains rows (beyond the paper)."""
+    """The Summary: at most 9 generated verdicts, in the order the paper makes its claims, then
+    the smooth-gains rows and the robustness study (beyond the paper)."""
     sentences = []
     for sweep, groups in found.sweeps:
         sentences.append(lambda_sentence(sweep, groups))
@@ -741,7 +748,8 @@ def summary_sentences(found: Inputs) -> list[str]:
     sentences += transfer_sentences(found.real_tables)
     sentences += [smooth_gains_sentence(plain, variants, found.baseline)
                   for plain, variants in smooth_gain_sets(found.sweeps, found.groups)]
-    return [x for x in sentences if x][:8]
+    sentences += [report_robustness.summary_sentence(study) for study in found.robustness]
+    return [x for x in sentences if x][:9]
 
 
 # ---------------------------------------------------------------- the document
@@ -837,6 +845,8 @@ def write_report(paths: Sequence[Path], out: Path, force: bool = False) -> list[
     for plain, variants in smooth_gain_sets(found.sweeps, found.groups):
         sections += [f"## Smooth gains and residual learning (against {plain.label})", "",
                      smooth_gains_text(plain, variants, found.baseline)]
+    for i, study in enumerate(found.robustness):
+        sections += report_robustness.section(study, i, staging, link)
     if found.cross_validation or found.baseline:
         sections += ["## Tables 2 and 3: models tested on the simulated paths", "",
                      "Each model (Model i = trained on path i, one per seed) tested with seeded trials on every "
