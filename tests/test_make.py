@@ -23,20 +23,24 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     stamp.touch()
     paper = tmp_path / "paper"
     setup = [f"VENV={Path(sys.executable).parent.parent}", f"STAMP={stamp}"]
-    args = ["make", "-s", "paper", *setup, "PAPER_SEEDS=1",
-            "PAPER_MODEL_SEEDS=1", "PAPER_EPISODES=1", "PAPER_MODEL_EPISODES=1", "PAPER_TRIALS=1", "PAPER_REAL_TRIALS=1", f"PAPER_DIR={paper}"]
+    args = ["make", "-s", "paper", *setup, "PAPER_SEEDS=1", "PAPER_MODEL_SEEDS=1", "PAPER_EPISODES=1",
+            "PAPER_MODEL_EPISODES=1", "PAPER_TRIALS=1", "PAPER_REAL_TRIALS=1", "PAPER_ROBUST_GRID=smoke",
+            "PAPER_ROBUST_TRIALS=1", f"PAPER_DIR={paper}"]
+    for study in (paper, tmp_path / "paper_ray"):
+        fixed_pid_stand_ins(study)
     done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=1800)  # ~3 min idle, 15 at load 14
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert done.stdout.startswith("plan of make paper") and "total: 15 trainings, 15 test jobs" in done.stdout
-    assert "study: 1/9 steps done (λ study last)" in done.stdout and "study: 4/9 steps done (smooth gains last)" in \
-        done.stdout and "study: 9/9 steps done" in done.stdout
+    assert done.stdout.startswith("plan of make paper") and "total: 17 trainings, 51 test jobs" in done.stdout
+    assert "study: 1/11 steps done (λ study last)" in done.stdout and "study: 4/11 steps done (smooth gains last)" in \
+        done.stdout and "study: 6/11 steps done (robustness tests last)" in done.stdout \
+        and "study: 11/11 steps done" in done.stdout
     smooth = {"caps": "CAPS (λ_T 7.5, λ_S 7.5, σ 0.025)", "residual": "residual gains (±0.25 of each range)",
               "residual_caps": "CAPS (λ_T 7.5, λ_S 7.5, σ 0.025) + residual gains (±0.25 of each range)",
               "auto_alpha": "learned temperature"}
     sweeps = {"lambda": [f"algo.lam={lam}__seed=0" for lam in ("0", "0.35", "1", "1.5")],
               "obs_prev_reward": ["seed=0"], "sb3": ["seed=0"], **{name: ["seed=0"] for name in smooth},
               "tables": [f"path=path{i}__seed=0" for i in (1, 2, 3)], "real": ["algo.lam=1__seed=0", "algo.lam=0__seed=0"]}
-    for name, trials in sweeps.items():
+    for name, trials in {**sweeps, "randomized": ["algo.lam=1__seed=0", "algo.lam=0__seed=0"]}.items():
         for trial in trials:
             assert (paper / name / trial / "DONE.json").is_file(), (name, trial)
     for table in ("tables/tables.csv", "real_tables.csv", "baseline.csv", "real_tables_tracking_error.png", "gains.png",
@@ -45,10 +49,13 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     check_residual_sweep(paper)
     check_tables(paper / "tables")
     check_real_tables(paper / "real", paper / "real_tables")
+    check_robustness(paper)
     text = (paper / "RESULTS.md").read_text()
     assert (paper / "sb3" / "seed=0" / "sb3.json").is_file()  # SB3's SAC (a sweep trial), the same seed and budget
     for heading in ("## Training over seeds", "## LSAC-PID vs SAC-PID (lambda)", "## Tables 2 and 3",
                     "## Tables 4 and 5", "## Smooth gains and residual learning (against lambda: λ=1)", "## Compute",
+                    "## Robustness: learned gain schedules against fixed gains under operating conditions (robustness)",
+                    "- Robustness (2 conditions, 1 of them held out, x paths path1, path2, path3, 1 trials each): not tested",
                     "- trainings: 15 "):
         assert heading in text, heading
     # the study rows beside plain LSAC (the λ study's λ = 1) and the fixed PID, and their line in the Summary
@@ -67,7 +74,7 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     figures = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
     assert {f.split("/", 1)[1] for f in figures} == {
         *(f"{kind}_path{i}_1_episodes.png" for kind in ("iqm", "profiles") for i in (1, 2, 3)), "ours_vs_sb3.png",
-        "inputs/real_tables_tracking_error.png", "inputs/gains.png",
+        "inputs/real_tables_tracking_error.png", "inputs/gains.png", "robustness.png",
         *(f"{name}/lambda_{kind}.png" for name in sweeps for kind in ("sensitivity", "convergence"))}
     assert all((paper / f).stat().st_size > 1000 for f in figures)
     # the same study with every training and test job a Ray task (a local Ray instance): the same files
@@ -79,6 +86,31 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
 
     n_csv, n_png, problems = differing_files(paper, tmp_path / "paper_ray")
     assert n_csv > 40 and n_png > 10 and problems == []
+
+
+def fixed_pid_stand_ins(study: Path) -> None:
+    """Stand-ins for the fixed-PID step's gains files (tuned nominal and randomised, seed 0; make
+    paper's robustness step tests them): PAPER_GAINS' path-2 entry, the layout the step writes."""
+    import yaml
+
+    entry = yaml.safe_load((ROOT / "docs" / "baseline_plant" / "box_search_gains.yaml").read_text())["path2"]
+    for tuned in ("nominal", "randomized"):
+        (study / "fixed_pid" / tuned).mkdir(parents=True)
+        (study / "fixed_pid" / tuned / "seed=0.yaml").write_text(yaml.safe_dump({"path2": entry}))
+
+
+def check_robustness(paper: Path) -> None:
+    """The robustness step: the six contenders of seed 0 (LSAC and SAC trained nominal and
+    randomised, the two fixed PIDs) on the grid x paths 1-3, and every table and the heat map."""
+    with open(paper / "robustness" / "robustness.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["source"] for r in rows[::6]] == [
+        *(str(paper / d / f"algo.lam={lam}__seed=0") for d in ("lambda", "randomized") for lam in (1, 0)),
+        *(str(paper / "fixed_pid" / t / "seed=0.yaml") for t in ("nominal", "randomized"))]
+    assert {(r["condition"], r["path"], r["trials"]) for r in rows} == {
+        (c, f"path{i}", "1") for c in ("nominal", "rated_payload_wet_tile") for i in (1, 2, 3)}
+    assert "## Successes per path" in (paper / "robustness" / "robustness.md").read_text()
+    assert (paper / "robustness" / "robustness.png").stat().st_size > 1000
 
 
 def check_residual_sweep(paper: Path) -> None:
