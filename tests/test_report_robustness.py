@@ -134,7 +134,14 @@ def test_too_few_seeds_or_no_robust_fixed_pid_gives_no_verdict_and_bad_tables_ar
     # a table naming a run folder that is not there, and a seed twice: one line, exit 2, nothing written
     gone = dict(controllers, **{LEARNED: [tmp_path / "gone" / f"algo.lam=1__seed={k}" for k in range(SEEDS)]})
     twice = dict(controllers, **{FIXED: [controllers[FIXED][0], tmp_path / "other" / "randomized" / "seed=0.yaml"]})
-    for name, table, needle in (("gone", gone, "is not there"), ("twice", twice, "both fixed PID, tuned randomised, seed 0")):
+    other = tmp_path / "budget" / "algo.lam=1__seed=9"  # LSAC randomised, another budget
+    other.mkdir(parents=True)
+    config = (controllers[LEARNED][0] / "config.yaml").read_text()
+    assert "\n  episodes: 400\n" in config
+    (other / "config.yaml").write_text(config.replace("\n  episodes: 400\n", "\n  episodes: 200\n"))
+    budgets = dict(controllers, **{LEARNED: [*controllers[LEARNED], other]})
+    for name, table, needle in (("gone", gone, "is not there"), ("twice", twice, "both fixed PID, tuned randomised, seed 0"),
+                                ("budgets", budgets, "mixes training budgets (400 and 200 episodes")):
         folder = write_table(tmp_path / name, table, {})
         result = CliRunner().invoke(app, ["report", str(folder), "--out", str(tmp_path / f"{name}.md")])
         lines = result.stderr.strip().splitlines()

@@ -104,8 +104,9 @@ def _number_rows(csv: Path) -> list[dict]:
     return rows
 
 
-def _run_contender(source: Path, csv: Path) -> tuple[str, int, tuple[tuple[float, float], ...] | None]:
-    """(contender name, seed, the run's randomised ranges or None) of a run folder."""
+def _run_contender(source: Path, csv: Path) -> tuple[str, int, int, dict[str, tuple[float, float]]]:
+    """(contender name, seed, training budget in episodes, randomised ranges: {} for none) of a
+    run folder."""
     from lsacpid.config import load_run_config
 
     if not (source / rundir.CONFIG_FILE).is_file():
@@ -116,7 +117,7 @@ def _run_contender(source: Path, csv: Path) -> tuple[str, int, tuple[tuple[float
     name = "LSAC-PID" if lam == 1.0 else "SAC-PID" if lam == 0.0 else f"λ={lam:g}"
     name += " (SB3's SAC)" if rundir.is_sb3_run(source) else ""
     ranges = cfg.sim.randomize.ranges()
-    return f"{name}, trained {'randomised' if ranges else 'nominal'}", int(cfg.seed), tuple(ranges.items()) or None
+    return f"{name}, trained {'randomised' if ranges else 'nominal'}", int(cfg.seed), int(cfg.run.episodes), ranges
 
 
 def _gains_contender(source: Path, label: str) -> tuple[str, int]:
@@ -162,14 +163,17 @@ def read(p: Path) -> Study:
         raise LsacpidError(f"{p}: not a robustness folder or table (robustness.csv of `lsacpid robustness`)")
     rows = _number_rows(csv)
     contenders: dict[str, Contender] = {}
-    runs, trained = [], []
+    runs, trained, budgets = [], [], {}
     for label in dict.fromkeys(r["controller"] for r in rows):
         first = next(r for r in rows if r["controller"] == label)
         source = Path(first["source"])
         if first["kind"] == "run":
-            name, seed, ranges = _run_contender(source, csv)
+            name, seed, episodes, ranges = _run_contender(source, csv)
             runs.append(source)
-            trained += [dict(ranges)] if ranges else []
+            trained += [ranges] if ranges else []
+            if budgets.setdefault(name, episodes) != episodes:
+                raise LsacpidError(f"{csv}: {name} mixes training budgets ({budgets[name]} and {episodes} episodes, "
+                                   f"{label}): one budget per contender")
         else:
             name, seed = _gains_contender(source, label)
         c = contenders.setdefault(name, Contender(name, first["kind"] == "run"))
