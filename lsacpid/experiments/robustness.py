@@ -15,8 +15,8 @@ kill, the out-of-memory killer) costs only its own test, which is started again 
 
 Cache and resume. A run folder's tests are its test CSVs (``lsacpid.experiments.testcache``: the
 same files ``lsacpid test --override ...`` writes and reads back); a gains file's are kept in
-``OUT/gains_tests/<file stem>-<digest>/`` in the same format, tagged with the gains file's
-contents. So a rerun of an interrupted command tests only what is missing.
+``OUT/gains_tests/<file stem>-<digest of its contents>/`` in the same format, tagged with the
+gains file's contents (so two study folders of the same files hold the same cache). So a rerun of an interrupted command tests only what is missing.
 
 Every input is checked before anything is tested or written (paths, grid, controllers, each
 condition on each controller's config, the output folder); the tables are written only once
@@ -70,8 +70,10 @@ class Controller:
 
 
 def controllers(sources: list[Path]) -> list[Controller]:
-    """Each source as a run folder or a gains file, labelled by its name (by its path where two
-    names agree); ``ConfigError`` for anything else."""
+    """Each source as a run folder or a gains file, labelled by its name, or where names agree by
+    the fewest last path parts that tell them apart (``lambda/algo.lam=1__seed=0`` beside
+    ``randomized/algo.lam=1__seed=0``: labels that do not depend on where the study folder is);
+    ``ConfigError`` for anything else."""
     found = []
     for s in sources:
         if s.is_dir():
@@ -82,9 +84,25 @@ def controllers(sources: list[Path]) -> list[Controller]:
             kind = "gains"
         else:
             raise ConfigError(f"controller {s}: expected a run folder or a gains file (.yaml from baseline --save)")
-        found.append((s, kind, s.name if kind == "run" else s.stem))
-    names = [label for _, _, label in found]
-    return [Controller(s, kind, str(s) if names.count(label) > 1 else label) for s, kind, label in found]
+        found.append((s, kind))
+    return [Controller(s, kind, _label(i, found)) for i, (s, kind) in enumerate(found)]
+
+
+def _tail(source: Path, kind: str, depth: int) -> str:
+    """The last ``depth`` parts of a controller's path, a gains file's without its suffix."""
+    text = "/".join(source.parts[-depth:])
+    return text.removesuffix(source.suffix) if kind == "gains" else text
+
+
+def _label(i: int, found: list[tuple[Path, str]]) -> str:
+    """Controller ``i``'s label: its fewest last path parts that no other controller's share;
+    its whole path if none do (the same source given twice)."""
+    s, kind = found[i]
+    others = found[:i] + found[i + 1:]
+    for depth in range(1, len(s.parts) + 1):
+        if all(_tail(o, k, depth) != _tail(s, kind, depth) for o, k in others):
+            return _tail(s, kind, depth)
+    return str(s)
 
 
 def gains_for(file: Path, path: str, cfg: Config) -> np.ndarray:
@@ -123,7 +141,7 @@ def gains_test(file: str, path: str, condition: dict[str, float], episodes: int,
     overrides = testcache.check_test_overrides(conditions.overrides(condition))
     tag = {"gains_sha": _digest(f.read_bytes()), "path_sha": testcache.path_digest(cfg.path),
            "overrides": " ".join(overrides), "config_sha": testcache.config_digest(cfg)}
-    folder = Path(cache) / f"{f.stem}-{_digest(str(f.resolve()).encode())}"
+    folder = Path(cache) / f"{f.stem}-{tag['gains_sha']}"
     folder.mkdir(parents=True, exist_ok=True)
     name = testcache.csv_stem(Path(cfg.path).stem, overrides, episodes, seed)
     old, out = testcache.find_cached(folder, name, tag, [episode_seed(seed, TEST_STREAM, i) for i in range(episodes)])
