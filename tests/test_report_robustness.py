@@ -105,8 +105,9 @@ def test_the_section_tables_pois_held_out_conditions_and_a_verdict_that_follows_
     assert ("The answer on these tests: a learned gain schedule (LSAC-PID, trained randomised) beats the best fixed gains "
             "under nominal, wet_tile, pitch_down, 2 of them held out.") in section
     summary = text.split("## Summary")[1].split("\n## ")[0]
-    assert (f"- Robustness (4 conditions, 2 of them held out, x paths path1, path2, 10 trials each), {LEARNED} (4 seeds) against the "
-            f"{FIXED} (4 seeds): better under 3 (nominal, wet_tile, pitch_down), worse under 0 (none)") in summary
+    assert (f"- Robustness (4 conditions, 2 of them held out, x paths path1, path2, 10 trials each), {LEARNED} "
+            f"(4 seeds) against the {FIXED} (4 seeds): better under 3 (nominal, wet_tile, pitch_down), worse under 0 "
+            "(none)") in summary
     figure = out.with_name("RESULTS_figures") / "robustness.png"
     assert figure in files and f"(RESULTS_figures/robustness.png)" in section
 

@@ -16,7 +16,8 @@ kill, the out-of-memory killer) costs only its own test, which is started again 
 Cache and resume. A run folder's tests are its test CSVs (``lsacpid.experiments.testcache``: the
 same files ``lsacpid test --override ...`` writes and reads back); a gains file's are kept in
 ``OUT/gains_tests/<file stem>-<digest of its contents>/`` in the same format, tagged with the
-gains file's contents (so two study folders of the same files hold the same cache). So a rerun of an interrupted command tests only what is missing.
+gains file's contents (so two study folders of the same files hold the same cache). So a rerun
+of an interrupted command tests only what is missing.
 
 Every input is checked before anything is tested or written (paths, grid, controllers, each
 condition on each controller's config, the output folder); the tables are written only once

@@ -149,7 +149,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                           ("trials", 20), ("real-trials", 10)):
         parser.add_argument(f"--{name}", type=int, default=default)
     parser.add_argument("--robust-trials", type=int, default=10)
-    parser.add_argument("--robust-grid", default="robustness", help="the robustness grid (configs/conditions/NAME.yaml or a file)")
+    parser.add_argument("--robust-grid", default="robustness",
+                        help="the robustness grid (configs/conditions/NAME.yaml or a file)")
     parser.add_argument("--workers", default="2", help="comma-separated worker counts (e.g. 2,8,32,64)")
     parser.add_argument("--after", type=int, default=None, help="plan steps done: print the ETA line instead")
     parser.add_argument("--since", type=float, default=None, help="Unix time the study started (with --after)")
