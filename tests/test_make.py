@@ -28,7 +28,9 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
             "PAPER_ROBUST_TRIALS=1", f"PAPER_DIR={paper}"]
     for study in (paper, tmp_path / "paper_ray"):
         fixed_pid_stand_ins(study)
-    done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=1800)  # ~3 min idle, 15 at load 14
+    # ~3 min idle and 15 at load 14 before the robustness step; at load 12-14 beside another make paper test it
+    # ran past 30 min once the step was added (36 test jobs, each a fresh process)
+    done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=3600)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert done.stdout.startswith("plan of make paper") and "total: 17 trainings, 51 test jobs" in done.stdout
     assert "study: 1/11 steps done (λ study last)" in done.stdout and "study: 4/11 steps done (smooth gains last)" in \
@@ -79,7 +81,7 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     assert all((paper / f).stat().st_size > 1000 for f in figures)
     # the same study with every training and test job a Ray task (a local Ray instance): the same files
     ray = subprocess.run([*args[:-1], f"PAPER_DIR={tmp_path / 'paper_ray'}", "PAPER_BACKEND=ray"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=1800)
+                         capture_output=True, text=True, timeout=3600)
     assert ray.returncode == 0, ray.stdout[-3000:] + ray.stderr[-3000:]
     sys.path.insert(0, str(ROOT / "scripts"))
     from ray_two_node import differing_files
