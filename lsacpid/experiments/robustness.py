@@ -15,8 +15,9 @@ kill, the out-of-memory killer) costs only its own test, which is started again 
 
 Cache and resume. A run folder's tests are its test CSVs (``lsacpid.experiments.testcache``: the
 same files ``lsacpid test --override ...`` writes and reads back); a gains file's are kept in
-``OUT/gains_tests/<file stem>-<digest of its contents>/`` in the same format, tagged with the
-gains file's contents (so two study folders of the same files hold the same cache). So a rerun
+``OUT/gains_tests/<file stem>-<digest of the tested gains>/`` in the same format, tagged with the
+six gains the test uses (not the file's bytes, which also record a search's CPU time and study
+path: two study folders of the same gains hold the same cache). So a rerun
 of an interrupted command tests only what is missing.
 
 Every input is checked before anything is tested or written (paths, grid, controllers, each
@@ -140,8 +141,10 @@ def gains_test(file: str, path: str, condition: dict[str, float], episodes: int,
     f = Path(file)
     cfg = gains_config(path, condition)
     overrides = testcache.check_test_overrides(conditions.overrides(condition))
-    tag = {"gains_sha": _digest(f.read_bytes()), "path_sha": testcache.path_digest(cfg.path),
-           "overrides": " ".join(overrides), "config_sha": testcache.config_digest(cfg)}
+    gains = gains_for(f, path, cfg)
+    tag = {"gains_sha": _digest(repr([float(g) for g in gains]).encode()),
+           "path_sha": testcache.path_digest(cfg.path), "overrides": " ".join(overrides),
+           "config_sha": testcache.config_digest(cfg)}
     folder = Path(cache) / f"{f.stem}-{tag['gains_sha']}"
     folder.mkdir(parents=True, exist_ok=True)
     name = testcache.csv_stem(Path(cfg.path).stem, overrides, episodes, seed)
@@ -150,7 +153,7 @@ def gains_test(file: str, path: str, condition: dict[str, float], episodes: int,
         return summarize(old)
     env = LineFollowEnv(env_config(cfg))
     try:
-        rows = evaluate(env, FixedGains(action_from_gains(gains_for(f, path, cfg), cfg.control)), episodes, seed)
+        rows = evaluate(env, FixedGains(action_from_gains(gains, cfg.control)), episodes, seed)
     finally:
         env.close()
     write_csv(out, rundir.TEST_COLUMNS + GAINS_TAGS, [{**r, **tag} for r in rows])
