@@ -402,3 +402,24 @@ def assert_reruns_records() -> Callable[[Sequence[dict], Path, Sequence[str]], N
             assert abs(int(new["steps"]) - int(old["steps"])) <= 0.01 * int(old["steps"]), new["trial"]
             assert float(new["mean_abs_em"]) == pytest.approx(float(old["mean_abs_em"]), rel=0.1), new["trial"]
     return check
+
+
+def _processes() -> dict[int, tuple[int, bytes]]:
+    """Every process on this machine: pid -> (parent pid, command line), from Linux ``/proc``."""
+    found = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            parent = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            found[int(stat.parent.name)] = (parent, (stat.parent / "cmdline").read_bytes())
+        except (OSError, ValueError, IndexError):
+            continue
+    return found
+
+
+def job_processes(driver: int) -> list[int]:
+    """The job processes of ``driver`` (``lsacpid.experiments.pool``): the children of its fork
+    server, or its spawned children; not the server itself nor multiprocessing's resource tracker."""
+    procs = _processes()
+    servers = {pid for pid, (parent, cmd) in procs.items() if parent == driver and b"forkserver" in cmd}
+    return sorted(pid for pid, (parent, cmd) in procs.items()
+                  if parent in servers or (parent == driver and b"spawn_main" in cmd))

@@ -33,6 +33,7 @@ CASES = [
     ("compare_samplers.py", ["env.max_steps=15", "--budget-steps", "15", "--seeds", "1", "--episodes", "1",
                              "--out", str(Path(tempfile.gettempdir()) / "lsacpid_compare_samplers")],
      rf"^median best objective at 15 env steps: random {NUMBER}, tpe {NUMBER}, cmaes {NUMBER}$"),
+    ("bench_job_start.py", ["--jobs", "2"], rf"^spawned / forked: {NUMBER}$"),
     ("bench_caps.py", ["--rounds", "1", "--updates", "2"],
      rf"^CAPS off {NUMBER} ms/update, on {NUMBER} ms/update; on / off {NUMBER}$"),
     ("gain_chatter.py", [str(Path(__file__).resolve().parents[1] / "models" / "model2"), "--trials", "1"],

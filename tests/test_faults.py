@@ -22,7 +22,7 @@ from lsacpid.storage.lock import LOCK_FILE, folder_lock
 from lsacpid.training import episodes, runner, session
 
 sys.path.insert(0, str(Path(__file__).parent))
-from conftest import CLI_MAIN, PATIENCE_S, start_paused  # noqa: E402
+from conftest import CLI_MAIN, PATIENCE_S, job_processes, start_paused  # noqa: E402
 from test_runner import RUNS, contents, rows, run4, tiny_cfg, without_wall  # noqa: E402,F401 - run4: the uninterrupted run, tiny_cfg: a fixture
 from test_sweep import TINY as SWEEP_TINY  # noqa: E402
 
@@ -117,7 +117,7 @@ def test_second_sweep_launcher_on_one_sweep_folder_is_refused(tmp_path):
         wait_for(lambda: holder_pid(sweep_dir) == first.pid, first, "the first sweep to lock")
         trial_dirs = [sweep_dir / "algo.lam=0__seed=0", sweep_dir / "algo.lam=1__seed=0"]
         wait_for(lambda: all(n_rows(d / "metrics.csv") for d in trial_dirs), first, "both trials to train")
-        stopped = [first.pid, *_children(first.pid)]
+        stopped = [first.pid, *job_processes(first.pid)]
         for pid in stopped:
             os.kill(pid, signal.SIGSTOP)
         before = contents(sweep_dir)
@@ -135,17 +135,6 @@ def test_second_sweep_launcher_on_one_sweep_folder_is_refused(tmp_path):
     trials = {r["trial_id"]: r for r in _csv(sweep_dir / "trials.csv")}
     assert [r["status"] for r in trials.values()] == ["done", "done"]
     assert not list(sweep_dir.rglob("ERROR.txt")) and not (sweep_dir / LOCK_FILE).exists()
-
-
-def _children(pid: int) -> list[int]:
-    out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
-                out.append(int(stat.parent.name))
-        except (OSError, ValueError, IndexError):
-            continue
-    return out
 
 
 def _csv(path: Path) -> list[dict]:
@@ -174,7 +163,7 @@ def test_a_killed_worker_costs_only_its_own_trial(tmp_path):
             wait_for(lambda d=d: n_rows(d / "metrics.csv") >= 2 and holder_pid(d), driver, f"{d.name} to train")
             first[d] = holder_pid(d)
             os.kill(first[d], signal.SIGSTOP)
-        assert set(first.values()) <= set(_children(driver.pid))
+        assert set(first.values()) <= set(job_processes(driver.pid))
         for pid in first.values():
             os.kill(pid, signal.SIGKILL)
         kept = rows(once / "metrics.csv")

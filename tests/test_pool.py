@@ -19,6 +19,7 @@ from lsacpid.experiments.jobs import JobDied, job_runner
 from lsacpid.experiments.pool import WorkerDied, each_in_own_process
 
 sys.path.insert(0, str(Path(__file__).parent))
+from conftest import job_processes  # noqa: E402
 from test_sweep import TINY  # noqa: E402
 
 
@@ -63,19 +64,6 @@ def trained(tmp_path_factory) -> Path:
     run_dir = tmp_path_factory.mktemp("runs") / "tiny"
     runner.train(compose(TINY), run_dir, progress=False)
     return run_dir
-
-
-def job_processes(pid: int) -> list[int]:
-    """The spawned job processes of ``pid`` (not multiprocessing's resource tracker)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid and \
-                    b"spawn_main" in (stat.parent / "cmdline").read_bytes():
-                found.append(int(stat.parent.name))
-        except (OSError, ValueError, IndexError):
-            continue
-    return sorted(found)
 
 
 def test_test_jobs_run_each_in_its_own_process_and_a_killed_one_is_retried(trained, tmp_path):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import CLI_MAIN, PATIENCE_S
+from conftest import CLI_MAIN, PATIENCE_S, job_processes
 from typer.testing import CliRunner
 
 from lsacpid.cli import app
@@ -109,19 +109,6 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, controllers, short_p
     assert snapshot(tmp_path) == before and not out.exists()
 
 
-def job_workers(driver: int) -> list[int]:
-    """The spawned job processes among ``driver``'s children (not multiprocessing's resource tracker)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            parent = int(stat.read_text().rsplit(")", 1)[1].split()[1])
-            if parent == driver and b"spawn_main" in (stat.parent / "cmdline").read_bytes():
-                found.append(int(stat.parent.name))
-        except (OSError, ValueError, IndexError):
-            continue
-    return found
-
-
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_a_killed_worker_costs_only_its_own_test_which_is_started_again(tmp_path, controllers, short_path):
     out = tmp_path / "out"
@@ -130,7 +117,7 @@ def test_a_killed_worker_costs_only_its_own_test_which_is_started_again(tmp_path
     driver = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + PATIENCE_S
-        while not (victims := job_workers(driver.pid)):
+        while not (victims := job_processes(driver.pid)):
             assert driver.poll() is None and time.monotonic() < deadline, "no job process started"
             time.sleep(0.05)
         os.kill(victims[0], signal.SIGKILL)  # as the out-of-memory killer does

@@ -331,16 +331,7 @@ def test_local_workers_die_with_a_killed_driver(tmp_path):
     import subprocess
     import time
 
-    def children(pid: int) -> set[int]:
-        out = set()
-        for stat in Path("/proc").glob("[0-9]*/stat"):
-            try:
-                fields = stat.read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.add(int(stat.parent.name))
-        return out
+    from conftest import job_processes
 
     def alive(pid: int) -> bool:
         try:
@@ -357,7 +348,7 @@ def test_local_workers_die_with_a_killed_driver(tmp_path):
         while not (tmp_path / "sw").is_dir() or not list((tmp_path / "sw").glob("*/metrics.csv")):
             assert time.monotonic() < deadline and driver.poll() is None, "the trial never started"
             time.sleep(0.2)
-        workers = children(driver.pid)
+        workers = job_processes(driver.pid)
         assert workers
         driver.send_signal(signal.SIGKILL)
         driver.wait()
@@ -456,11 +447,11 @@ def test_the_study_plan_counts_jobs_and_projects_wall_time():
     # robustness: LSAC and SAC trained randomised at the λ-study rate, then 6 contenders x 5 seeds on
     # 16 conditions x 3 paths, one job each (its start and 10 test episodes)
     assert randomised.trainings == 10 and randomised.cpu_s == pytest.approx(10 * 206 * 60 / 20)
-    assert robust.tests == 1440 and robust.cpu_s == pytest.approx(1440 * (3.1 + 10 * 20 * 60 / 700))
+    assert robust.tests == 1440 and robust.cpu_s == pytest.approx(1440 * (0.04 + 10 * 20 * 60 / 700))
     assert lam.wall_s(2) == pytest.approx(lam.cpu_s / 2) and lam.wall_s(64) == pytest.approx(lam.cpu_s / 20)
     text = study_plan.plan_text(steps, [2, 64])
-    assert text.splitlines()[-1].startswith("  total: 71 trainings, 22 searches, 1498 test jobs, 25.2 CPU-hours; "
-                                            "wall 13.0 h on 2 workers")
+    assert text.splitlines()[-1].startswith("  total: 71 trainings, 22 searches, 1498 test jobs, 24.0 CPU-hours; "
+                                            "wall 12.4 h on 2 workers")
     half = sum(s.wall_s(2) for s in steps[:1])
     line = study_plan.eta_line(steps, 2, 1, 2 * half, 0.0)  # twice as slow as planned
     left = 2 * sum(s.wall_s(2) for s in steps[1:])

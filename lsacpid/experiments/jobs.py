@@ -2,7 +2,7 @@
 arguments (a sweep trial: ``sweep_trials.run_trial``; a test: ``testing.test_run``), run on
 local processes or as Ray tasks of one CPU each.
 
-- ``local``: each job in a fresh spawned process of its own (``pool.each_in_own_process``), at
+- ``local``: each job in a fresh process of its own (``pool.each_in_own_process``), at
   most ``workers`` at a time; a process that dies (``kill -9``, the out-of-memory killer) costs
   only its job, which is started again up to ``retries`` times.
 - ``ray``: each job a Ray task (``num_cpus=1``) on a started or joined cluster

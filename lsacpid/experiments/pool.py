@@ -1,8 +1,12 @@
 """Local processes for fan-out work (sweep trials, tests).
 
-Workers are spawned (a fresh interpreter: no forked PyBullet or torch state) and, on Linux,
-die with the process that started them: after a ``kill -9`` of the driver they would otherwise
-go on writing the run folders that a rerun resumes or reads.
+Each job's process is forked from a fork server (``multiprocessing``'s ``forkserver``): a
+clean interpreter, started once per driver, that has imported the job modules (torch, PyBullet,
+lsacpid) but never run them, so no PyBullet client, tensor or torch thread pool is inherited and
+a job starts in milliseconds instead of importing for seconds (a spawned job took 2-6 s before
+its first step; the study runs some 1500 test jobs). Where there is no fork server, jobs are
+spawned. On Linux, job processes stop (SIGTERM) when the driver dies: after a ``kill -9`` of
+it they would otherwise go on writing the run folders that a rerun resumes or reads.
 
 ``each_in_own_process`` runs jobs (sweep trials, tests; ``lsacpid.experiments.jobs``) one process
 each, so that a worker killed by the out-of-memory killer or a ``kill -9`` costs only its own
@@ -13,27 +17,53 @@ dead worker breaks the whole pool, is not used for this reason).
 from __future__ import annotations
 
 import os
+import select
 import signal
-import sys
+import threading
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from multiprocessing import get_context
+from multiprocessing import get_all_start_methods, get_context
 from multiprocessing.connection import Connection, wait
+from multiprocessing.context import BaseContext
 from multiprocessing.process import BaseProcess
 from typing import Any
 
 
-def _die_with_parent(parent_pid: int) -> None:
-    """Pool-worker initializer: on Linux, have the kernel SIGTERM this worker when its driver
-    dies. Elsewhere nothing is done."""
-    if not sys.platform.startswith("linux"):
-        return
-    import ctypes
+#: Imported by the fork server before it forks any job: the CLI (which imports every job's
+#: modules, and which a job of the ``lsacpid`` command runs again as its main module).
+PRELOAD = ("lsacpid.cli",)
 
-    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
-    if os.getppid() != parent_pid:  # the driver died before the request was in place
+
+def _stop_with_driver(driver_pid: int) -> None:
+    """Job-process start: SIGTERM this process once the driver is gone (a thread waits on a
+    pidfd of the driver: the fork server is the job's parent, and it outlives a killed driver
+    while its jobs run, so the kernel's parent-death signal would not come). Where there is no
+    pidfd (not Linux 5.3+), nothing is done."""
+    if not hasattr(os, "pidfd_open"):
+        return
+    try:
+        fd = os.pidfd_open(driver_pid)
+    except ProcessLookupError:  # the driver died before this job began
         os._exit(1)
+    except OSError:  # pidfds refused (an old kernel, a sandbox)
+        return
+
+    def wait_for_exit() -> None:
+        select.select([fd], [], [])  # readable once the driver has exited
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=wait_for_exit, name="stop-with-driver", daemon=True).start()
+
+
+def _context() -> BaseContext:
+    """The fork server's context, preloading :data:`PRELOAD`; spawn where the platform has no
+    fork server."""
+    if "forkserver" not in get_all_start_methods():
+        return get_context("spawn")
+    ctx = get_context("forkserver")
+    ctx.set_forkserver_preload(list(PRELOAD))  # read when the server starts: once per driver
+    return ctx
 
 
 @dataclass(frozen=True)
@@ -63,11 +93,11 @@ class JobDied:
         return self.message
 
 
-def _run_job(conn: Connection, parent_pid: int, fn: Callable, args: tuple) -> None:
+def _run_job(conn: Connection, driver_pid: int, fn: Callable, args: tuple) -> None:
     """Child side of ``each_in_own_process``: send ("ok", result) or ("raised", exception).
     SIGINT is ignored: Ctrl-C reaches the driver, which stops its jobs with SIGTERM."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent(parent_pid)
+    _stop_with_driver(driver_pid)
     try:
         outcome = ("ok", fn(*args))
     except BaseException as exc:  # noqa: BLE001 - handed to the parent, which raises it
@@ -82,8 +112,8 @@ def _run_job(conn: Connection, parent_pid: int, fn: Callable, args: tuple) -> No
 def each_in_own_process(fn: Callable, jobs: Sequence[tuple], workers: int, retries: int = 0,
                         on_retry: Callable[[int, WorkerDied, int], None] | None = None,
                         ) -> Iterator[tuple[int, Any, int]]:
-    """``fn(*job)`` for each job in a fresh spawned process of its own, at most ``workers`` at
-    a time; yield ``(index, result, attempts)`` as jobs complete.
+    """``fn(*job)`` for each job in a fresh process of its own (forked from the fork server),
+    at most ``workers`` at a time; yield ``(index, result, attempts)`` as jobs complete.
 
     A process that dies without a result is started again up to ``retries`` times
     (``on_retry(index, died, attempt)`` is told first), then yields a ``WorkerDied`` as its
@@ -92,7 +122,7 @@ def each_in_own_process(fn: Callable, jobs: Sequence[tuple], workers: int, retri
     more jobs and sends the running ones SIGTERM, then waits for them: a training job then
     writes a checkpoint and ends (``runner.train``).
     """
-    ctx = get_context("spawn")
+    ctx = _context()
     queue = deque(range(len(jobs)))
     attempts = [0] * len(jobs)
     running: dict[Connection, tuple[int, BaseProcess]] = {}

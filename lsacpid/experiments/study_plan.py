@@ -47,11 +47,12 @@ LAMBDAS, PATHS, REAL_TEST_JOBS, REAL_BASELINE_PATHS = 4, 3, 6, 4
 #: drawn condition measured 0.035 CPU s, about 1 % of that rate's 3.1 s per episode; a drawn
 #: condition can make episodes longer or shorter, which is not measured yet), then six contenders
 #: per seed (those four learned runs and the two fixed PIDs) tested on every condition of the
-#: grid and every path, one job each. A robustness job is a fresh process: ``TEST_JOB_S`` is its
-#: start (importing torch and lsacpid, measured 3.1 CPU s on this machine, 2026-12-20), and its
-#: episodes cost ``TEST_S_PER_EPISODE`` (a quick check on the default plant gives less: 5 test
-#: laps of path 2 cost 1.3 CPU s each for the fixed PID and 2.0 for shipped Model 2, under load).
-RANDOMIZED_SWEEPS, ROBUST_CONTENDERS, TEST_JOB_S = 2, 6, 3.1
+#: grid and every path, one job each. ``TEST_JOB_S`` is a job's start: a process forked from the
+#: fork server, 0.04 s (``bench/bench_job_start.py``, against 5.9 s for a spawned one that imports
+#: torch and lsacpid again, at load 6.4), and its episodes cost ``TEST_S_PER_EPISODE`` (a quick
+#: check on the default plant gives less: 5 test laps of path 2 cost 1.3 CPU s each for the fixed
+#: PID and 2.0 for shipped Model 2, under load).
+RANDOMIZED_SWEEPS, ROBUST_CONTENDERS, TEST_JOB_S = 2, 6, 0.04
 #: The smooth-gains step's sweeps with CAPS (``caps``, ``residual_caps``) and without it
 #: (``residual``, ``auto_alpha``), and CAPS's cost per update against the plain one
 #: (``bench/bench_caps.py``, docs/BENCHMARKS.md: 6.46 against 4.90 ms). A CAPS training is
