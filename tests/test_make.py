@@ -26,10 +26,19 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     args = ["make", "-s", "paper", *setup, "PAPER_SEEDS=1", "PAPER_MODEL_SEEDS=1", "PAPER_EPISODES=1",
             "PAPER_MODEL_EPISODES=1", "PAPER_TRIALS=1", "PAPER_REAL_TRIALS=1", "PAPER_ROBUST_GRID=smoke",
             "PAPER_ROBUST_TRIALS=1", f"PAPER_DIR={paper}"]
-    # ~3 min idle and 15 at load 14 before the robustness step; at load 12-14 beside another make paper test it
-    # ran past 30 min once the step was added (36 test jobs, each a fresh process)
-    done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=3600)
+    # the same study with every training and test job a Ray task (a local Ray instance), run beside it: with one
+    # seed most steps have one job, so the two runs fill each other's idle core (7 min for the local one alone
+    # at load 6, 13 for both one after the other); the two must write the same files (checked at the end)
+    ray_dir = tmp_path / "paper_ray"
+    on_ray = subprocess.Popen([*args[:-1], f"PAPER_DIR={ray_dir}", "PAPER_BACKEND=ray"], cwd=ROOT,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=3600)
+        ray_out, ray_err = on_ray.communicate(timeout=3600)
+    finally:
+        on_ray.kill()
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert on_ray.returncode == 0, ray_out[-3000:] + ray_err[-3000:]
     assert done.stdout.startswith("plan of make paper") and "total: 17 trainings, 6 searches, 60 test jobs" in done.stdout
     assert "study: 1/12 steps done (λ study last)" in done.stdout and "study: 2/12 steps done (fixed PID searches last)" \
         in done.stdout and "study: 5/12 steps done (smooth gains last)" in done.stdout \
@@ -79,14 +88,11 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
         "inputs/real_tables_tracking_error.png", "inputs/gains.png", "robustness.png",
         *(f"{name}/lambda_{kind}.png" for name in sweeps for kind in ("sensitivity", "convergence"))}
     assert all((paper / f).stat().st_size > 1000 for f in figures)
-    # the same study with every training and test job a Ray task (a local Ray instance): the same files
-    ray = subprocess.run([*args[:-1], f"PAPER_DIR={tmp_path / 'paper_ray'}", "PAPER_BACKEND=ray"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=3600)
-    assert ray.returncode == 0, ray.stdout[-3000:] + ray.stderr[-3000:]
+    # the Ray run's files are the local run's
     sys.path.insert(0, str(ROOT / "scripts"))
     from ray_two_node import differing_files
 
-    n_csv, n_png, problems = differing_files(paper, tmp_path / "paper_ray")
+    n_csv, n_png, problems = differing_files(paper, ray_dir)
     assert n_csv > 40 and n_png > 10 and problems == []
 
 
