@@ -7,7 +7,9 @@ start gains ``DEFAULT_GAINS``, ``--episodes`` search trials per candidate, stopp
 their budget. Writes OUT/samplers.csv (one row per candidate: its cumulative env steps, its
 objective and the best so far) and OUT/samplers.png (per sampler the median over seeds of the
 best objective so far, min-max band), and prints one line per sampler and a last line with
-each sampler's median best objective at the budget. The objective is
+each sampler's median best objective at the budget; before it, per sampler the IQM [95 % CI]
+over seeds of the best objective and its |e_m|, and the PoI of tpe and cmaes over random. The
+objective is
 ``gain_search.objective_value``: successes + 0.9 progress + 0.09 (1 - |e_m|).
 
 The learners' budget on path 2: LSAC's first 200 training episodes of the shipped Model 2
@@ -96,6 +98,25 @@ def plot(runs: dict[tuple[str, int], list[dict]], a: argparse.Namespace, out: Pa
     plt.close(fig)
 
 
+def print_statistics(runs: dict[tuple[str, int], list[dict]]) -> None:
+    """Per sampler the IQM [95 % CI] over seeds of its best objective and that candidate's |e_m| at
+    the budget, and each Optuna sampler's probability of improvement over the project's random
+    search (both from ``lsacpid.experiments.seed_stats``, as the report has them)."""
+    from lsacpid.experiments import seed_stats as st
+
+    last = {s: [rows[-1] for (k, _), rows in runs.items() if k == s] for s in SAMPLERS}
+    scores = {s: {key: np.array([[float(r[key])] for r in rows]) for key in ("best_objective", "best_abs_em")}
+              for s, rows in last.items()}
+    for s in SAMPLERS:
+        print(f"{s}: IQM best objective {st.format_estimate(st.iqm(scores[s]['best_objective']), '.5f')}, "
+              f"IQM its mean |e_m| {st.format_estimate(st.iqm(scores[s]['best_abs_em']), '.4f')}")
+    for s in SAMPLERS[1:]:
+        x, y = scores[s]["best_objective"], scores["random"]["best_objective"]
+        if min(len(x), len(y)) >= st.MIN_SEEDS:
+            r = st.improvement(x, y, higher_is_better=True)
+            print(f"{s} over random: PoI {r.poi:.2f} [{r.poi_low:.2f}, {r.poi_high:.2f}], Mann-Whitney p {r.p_value:.3g}")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("overrides", nargs="*", help="config overrides (env.max_steps=100)")
@@ -125,6 +146,7 @@ def main() -> None:
               f"{[r['best_abs_em'] for r in last]}, candidates {[r['candidate'] + 1 for r in last]}, env steps "
               f"{[r['env_steps'] for r in last]}, CPU s {[r['cpu_s'] for r in last]}")
     print(f"wrote {a.out / 'samplers.csv'} and {a.out / 'samplers.png'}")
+    print_statistics(runs)
     print(f"median best objective at {a.budget_steps} env steps: "
           + ", ".join(f"{s} {v:.4f}" for s, v in final.items()))
 
