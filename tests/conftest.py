@@ -260,7 +260,7 @@ def pytest_collection_modifyitems(config, items) -> None:
 #: Skips that ``--strict-skips`` (``make test``) allows, by test (file::name) and why: each
 #: depends on the platform, not on this project's set-up. Any other skip fails the session.
 ALLOWED_SKIPS: dict[str, str] = {
-    "test_sweep.py::test_local_workers_die_with_a_killed_driver": "PR_SET_PDEATHSIG exists on Linux only",
+    "test_sweep.py::test_local_workers_die_with_a_killed_driver": "pidfds (the stop-with-driver watch) exist on Linux only",
 }
 
 

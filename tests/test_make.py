@@ -6,13 +6,16 @@ real-tables`` (Tables 4 and 5 on the mecanum robot), so one run checks all three
 from __future__ import annotations
 
 import csv
+import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from conftest import PATIENCE_S
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -26,17 +29,27 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     args = ["make", "-s", "paper", *setup, "PAPER_SEEDS=1", "PAPER_MODEL_SEEDS=1", "PAPER_EPISODES=1",
             "PAPER_MODEL_EPISODES=1", "PAPER_TRIALS=1", "PAPER_REAL_TRIALS=1", "PAPER_ROBUST_GRID=smoke",
             "PAPER_ROBUST_TRIALS=1", f"PAPER_DIR={paper}"]
-    # the same study with every training and test job a Ray task (a local Ray instance), run beside it: with one
-    # seed most steps have one job, so the two runs fill each other's idle core (7 min for the local one alone
-    # at load 6, 13 for both one after the other); the two must write the same files (checked at the end)
-    ray_dir = tmp_path / "paper_ray"
-    on_ray = subprocess.Popen([*args[:-1], f"PAPER_DIR={ray_dir}", "PAPER_BACKEND=ray"], cwd=ROOT,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # the same study with every training and test job a Ray task, on a two-node Ray cluster of one CPU each
+    # (scripts/ray_two_node.py's; joined by each command, where a local instance per command cost some 20 s each
+    # at load 6), run beside the local one: with one seed most steps have one job, so the two runs fill each
+    # other's idle core; the two must write the same files (checked at the end)
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from ray_two_node import differing_files, start_cluster, stop_cluster
+
+    ray_dir, temp, nodes = tmp_path / "paper_ray", Path(f"/tmp/ray_make_{os.getpid()}"), {}  # short: socket paths
     try:
-        done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=3600)
-        ray_out, ray_err = on_ray.communicate(timeout=3600)
+        address, _ = start_cluster(str(Path(sys.executable).with_name("ray")), free_port(), temp, nodes)
+        on_ray = subprocess.Popen([*args[:-1], f"PAPER_DIR={ray_dir}", "PAPER_BACKEND=ray", f"PAPER_ADDRESS={address}"],
+                                  cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                  env={**os.environ, "LSACPID_RAY_PROBE_S": str(PATIENCE_S)})  # a loaded CI
+        try:
+            done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=3600)
+            ray_out, ray_err = on_ray.communicate(timeout=3600)
+        finally:
+            on_ray.kill()
     finally:
-        on_ray.kill()
+        stop_cluster(temp, nodes)
+        shutil.rmtree(temp, ignore_errors=True)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert on_ray.returncode == 0, ray_out[-3000:] + ray_err[-3000:]
     assert done.stdout.startswith("plan of make paper") and "total: 17 trainings, 6 searches, 60 test jobs" in done.stdout
@@ -89,11 +102,15 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
         *(f"{name}/lambda_{kind}.png" for name in sweeps for kind in ("sensitivity", "convergence"))}
     assert all((paper / f).stat().st_size > 1000 for f in figures)
     # the Ray run's files are the local run's
-    sys.path.insert(0, str(ROOT / "scripts"))
-    from ray_two_node import differing_files
-
     n_csv, n_png, problems = differing_files(paper, ray_dir)
     assert n_csv > 40 and n_png > 10 and problems == []
+
+
+def free_port() -> int:
+    """A TCP port nothing listens on now (for the Ray head)."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
 
 
 def check_fixed_pid(fixed: Path, lsac: Path) -> None:

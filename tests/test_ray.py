@@ -104,6 +104,10 @@ def test_every_node_must_run_the_drivers_lsacpid(monkeypatch):
     ray.init(address="local", num_cpus=1, include_dashboard=False, log_to_driver=False, logging_level="warning")
     try:
         sweep_ray.check_cluster(ray)
+        monkeypatch.setenv("LSACPID_RAY_PROBE_S", "soon")
+        with pytest.raises(LsacpidError, match=r"^LSACPID_RAY_PROBE_S='soon' is not a number of seconds$"):
+            sweep_ray.check_cluster(ray)
+        monkeypatch.setenv("LSACPID_RAY_PROBE_S", "120")  # a loaded cluster's nodes given longer
 
         def without_lsacpid():
             def probe():

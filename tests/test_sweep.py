@@ -323,7 +323,7 @@ def test_ray_address_is_checked_for_grpc(tcp_server, monkeypatch):
         check_ray_address(f"ray://127.0.0.1:{port}")
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="pidfds (the stop-with-driver watch) are Linux-only")
 def test_local_workers_die_with_a_killed_driver(tmp_path):
     """kill -9 of the sweep driver takes its workers down too (they would go on writing the trial
     folders that a rerun resumes)."""

@@ -98,7 +98,9 @@ def check_ray_address(address: str | None) -> None:
     raise LsacpidError(f"cannot reach a Ray cluster at {shown}: {reason}")
 
 
-#: Seconds every node of a joined cluster has to answer the version probe.
+#: Seconds every node of a joined cluster has to answer the version probe, unless the
+#: environment variable ``LSACPID_RAY_PROBE_S`` says otherwise: the probe starts a worker process
+#: on each node, which a heavily loaded node may take longer than this to import lsacpid in.
 PROBE_TIMEOUT_S = 30.0
 
 
@@ -149,9 +151,16 @@ def version_mismatch(mine: dict[str, str], node: str, theirs: dict[str, str]) ->
     return None
 
 
-def check_cluster(ray: Any, timeout_s: float = PROBE_TIMEOUT_S) -> None:
+def check_cluster(ray: Any, timeout_s: float | None = None) -> None:
     """``LsacpidError`` unless every alive node of the joined cluster imports the driver's
-    lsacpid (same version and commit), checked by one zero-CPU task per node before any job."""
+    lsacpid (same version and commit), checked by one zero-CPU task per node before any job;
+    ``timeout_s`` defaults to :data:`PROBE_TIMEOUT_S` or ``LSACPID_RAY_PROBE_S``."""
+    if timeout_s is None:
+        try:
+            timeout_s = float(os.environ.get("LSACPID_RAY_PROBE_S", PROBE_TIMEOUT_S))
+        except ValueError:
+            raise LsacpidError(f"LSACPID_RAY_PROBE_S={os.environ['LSACPID_RAY_PROBE_S']!r} is not a number "
+                               "of seconds") from None
     from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
     mine = code_version()
