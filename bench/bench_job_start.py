@@ -5,7 +5,8 @@ measured in the same run.
 
 A job's process must get to the job's function: a spawned one starts Python, runs the driver's
 main module again (here this script, which imports ``lsacpid.cli`` as the ``lsacpid`` command
-does: torch, PyBullet, every command) and unpickles the function; a forked one finds all of that
+does, and ``lsacpid.training.runner``, as a training or test job does: torch, PyBullet) and
+unpickles the function; a forked one finds all of that
 imported by the server. The job itself is ``os.getpid``, so the time is the start alone. The
 fork server's own start (once per driver) is timed apart.
 
@@ -20,6 +21,7 @@ import time
 from multiprocessing import get_context
 
 import lsacpid.cli  # noqa: F401 - the driver's imports, as the lsacpid command has them
+import lsacpid.training.runner  # noqa: F401 - what a job imports
 from lsacpid.experiments import pool
 
 
@@ -41,7 +43,7 @@ def main() -> None:
     server_s = time.perf_counter() - server_start
     forked = per_job(a.jobs, a.workers)
     original = pool._context
-    pool._context = lambda: get_context("spawn")  # the yardstick: a fresh interpreter per job
+    pool._context = lambda fn: get_context("spawn")  # the yardstick: a fresh interpreter per job
     try:
         spawned = per_job(a.jobs, a.workers)
     finally:

@@ -19,7 +19,6 @@ from lsacpid.cli.common import (
     user_errors,
 )
 from lsacpid.errors import LsacpidError
-from lsacpid.experiments import testing
 
 
 @app.command()
@@ -38,6 +37,8 @@ def test(
     otherwise; the same test again is read back. Existing CSVs are never
     changed. The summary gives successes, mean |e_m| and the mean steps of
     the successful laps."""
+
+    from lsacpid.experiments import testing
 
     bar, on_trial = trial_progress(f"test {run_dir}", episodes)
     with bar:
@@ -62,6 +63,7 @@ def cross_validate(
     RUN_DIR... may end with test overrides, as for test (robot=mecanum
     env.image_noise_std=8). Tests are cached per run as for test; the
     model x path matrix is written as CSV and as markdown."""
+    from lsacpid.experiments import testing
     from lsacpid.experiments.testcache import check_test_overrides
 
     is_override = [not a.is_dir() and "=" in str(a) for a in run_dirs]  # sweep trial folders have '=' too

@@ -2,7 +2,7 @@
 
 Each job's process is forked from a fork server (``multiprocessing``'s ``forkserver``): a
 clean interpreter, started once per driver, that has imported the job modules (torch, PyBullet,
-lsacpid) but never run them, so no PyBullet client, tensor or torch thread pool is inherited and
+lsacpid: :data:`PRELOAD` and the job function's module) but never run them, so no PyBullet client, tensor or torch thread pool is inherited and
 a job starts in milliseconds instead of importing for seconds (a spawned job took 2-6 s before
 its first step; the study runs some 1500 test jobs). Where there is no fork server, jobs are
 spawned. On Linux, job processes stop (SIGTERM) when the driver dies: after a ``kill -9`` of
@@ -30,9 +30,10 @@ from multiprocessing.process import BaseProcess
 from typing import Any
 
 
-#: Imported by the fork server before it forks any job: the CLI (which imports every job's
-#: modules, and which a job of the ``lsacpid`` command runs again as its main module).
-PRELOAD = ("lsacpid.cli",)
+#: Imported by the fork server before it forks any job (with the job function's own module):
+#: the CLI, which a job of the ``lsacpid`` command runs again as its main module, and the
+#: training runner, which imports torch, PyBullet, OpenCV, the environment and the agent.
+PRELOAD = ("lsacpid.cli", "lsacpid.training.runner")
 
 
 def _stop_with_driver(driver_pid: int) -> None:
@@ -56,13 +57,15 @@ def _stop_with_driver(driver_pid: int) -> None:
     threading.Thread(target=wait_for_exit, name="stop-with-driver", daemon=True).start()
 
 
-def _context() -> BaseContext:
-    """The fork server's context, preloading :data:`PRELOAD`; spawn where the platform has no
-    fork server."""
+def _context(fn: Callable) -> BaseContext:
+    """The fork server's context, preloading :data:`PRELOAD` and ``fn``'s module if it is
+    lsacpid's; spawn where the platform has no fork server."""
     if "forkserver" not in get_all_start_methods():
         return get_context("spawn")
     ctx = get_context("forkserver")
-    ctx.set_forkserver_preload(list(PRELOAD))  # read when the server starts: once per driver
+    module = getattr(fn, "__module__", None) or ""
+    # read when the server starts: once per driver, whose jobs are of one kind
+    ctx.set_forkserver_preload([*PRELOAD, *([module] if module.startswith("lsacpid.") else [])])
     return ctx
 
 
@@ -122,7 +125,7 @@ def each_in_own_process(fn: Callable, jobs: Sequence[tuple], workers: int, retri
     more jobs and sends the running ones SIGTERM, then waits for them: a training job then
     writes a checkpoint and ends (``runner.train``).
     """
-    ctx = _context()
+    ctx = _context(fn)
     queue = deque(range(len(jobs)))
     attempts = [0] * len(jobs)
     running: dict[Connection, tuple[int, BaseProcess]] = {}
