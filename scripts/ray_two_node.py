@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import secrets
 import shutil
 import signal
 import subprocess
@@ -108,9 +109,19 @@ def stop_cluster(temp_dir: Path, nodes: dict[int, str]) -> None:
             time.sleep(0.2)
 
 
+def cluster_auth() -> dict[str, str]:
+    """The environment a new cluster and its clients share: token authentication with a token of
+    its own. Ray 2.61 turned token authentication on for every cluster, and ``ray start`` refuses
+    to start without a token; 2.52-2.60 run in this mode when it is set, older releases ignore it.
+    Passed through the environment (every node and client of this machine inherits it), so no
+    token is written to ``~/.ray``."""
+    return {"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+
+
 def start_cluster(ray: str, port: int, temp_dir: Path, nodes: dict[int, str]) -> tuple[str, str]:
     """Start a head node and a worker node with one CPU each; returns (address, `ray status`)
-    and fills ``nodes`` (raylet pid -> "head" / "second node") as they start."""
+    and fills ``nodes`` (raylet pid -> "head" / "second node") as they start. The nodes, and
+    whoever joins them, take the token of ``cluster_auth`` from the environment."""
     address = f"127.0.0.1:{port}"
     common = ["--num-cpus", "1", "--disable-usage-stats"]
     before = raylets()
@@ -360,6 +371,7 @@ def main() -> int:
     temp_dir = Path(f"/tmp/ray2n_{os.getpid()}")  # short: Ray's socket paths have a length limit
     stop = threading.Event()
     nodes: dict[int, str] = {}
+    os.environ.update(cluster_auth())  # the nodes', the sweeps' and the reports' environment
     try:
         address, status = start_cluster(ray, args.port, temp_dir, nodes)
         print(status, flush=True)

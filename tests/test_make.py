@@ -12,6 +12,7 @@ import shutil
 import socket
 import subprocess
 import sys
+from importlib.metadata import version
 from pathlib import Path
 
 import pytest
@@ -21,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
-def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_figure(tmp_path):
+def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_figure(tmp_path, monkeypatch):
     stamp = tmp_path / "installed"
     stamp.touch()
     paper = tmp_path / "paper"
@@ -34,7 +35,10 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
     # at load 6), run beside the local one: with one seed most steps have one job, so the two runs fill each
     # other's idle core; the two must write the same files (checked at the end)
     sys.path.insert(0, str(ROOT / "scripts"))
-    from ray_two_node import differing_files, start_cluster, stop_cluster
+    from ray_two_node import cluster_auth, differing_files, start_cluster, stop_cluster
+
+    for name, value in cluster_auth().items():  # the cluster's, the Ray study's and (ignored) the local one's
+        monkeypatch.setenv(name, value)
 
     ray_dir, temp, nodes = tmp_path / "paper_ray", Path(f"/tmp/ray_make_{os.getpid()}"), {}  # short: socket paths
     try:
@@ -47,11 +51,20 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
             ray_out, ray_err = on_ray.communicate(timeout=3600)
         finally:
             on_ray.kill()
+        # a driver without the cluster's token: one error line before any job (Ray >= 2.52 authenticates)
+        stranger = subprocess.run([str(Path(sys.executable).with_name("lsacpid")), "baseline", "path2", "--episodes", "1",
+                                   "--backend", "ray", "--address", address], cwd=ROOT, capture_output=True, text=True,
+                                  env={k: v for k, v in os.environ.items() if not k.startswith("RAY_AUTH_")},
+                                  timeout=PATIENCE_S)
     finally:
         stop_cluster(temp, nodes)
         shutil.rmtree(temp, ignore_errors=True)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert on_ray.returncode == 0, ray_out[-3000:] + ray_err[-3000:]
+    if tuple(int(x) for x in version("ray").split(".")[:2]) >= (2, 52):
+        assert stranger.returncode == 2 and "Traceback" not in stranger.stderr, stranger.stderr
+        assert re.match(rf"error: cannot start/connect Ray at {re.escape(address)}: .*InvalidAuthToken",
+                        stranger.stderr.splitlines()[-1]), stranger.stderr
     assert done.stdout.startswith("plan of make paper") and "total: 17 trainings, 6 searches, 60 test jobs" in done.stdout
     assert "study: 1/12 steps done (λ study last)" in done.stdout and "study: 2/12 steps done (fixed PID searches last)" \
         in done.stdout and "study: 5/12 steps done (smooth gains last)" in done.stdout \
