@@ -1,0 +1,181 @@
+trials:
+  algo.lam=0__seed=0:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0
+    - seed=0
+    swept:
+      algo.lam: '0'
+      seed: '0'
+  algo.lam=0__seed=1:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0
+    - seed=1
+    swept:
+      algo.lam: '0'
+      seed: '1'
+  algo.lam=0__seed=2:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0
+    - seed=2
+    swept:
+      algo.lam: '0'
+      seed: '2'
+  algo.lam=0__seed=3:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0
+    - seed=3
+    swept:
+      algo.lam: '0'
+      seed: '3'
+  algo.lam=0__seed=4:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0
+    - seed=4
+    swept:
+      algo.lam: '0'
+      seed: '4'
+  algo.lam=0.35__seed=0:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0.35
+    - seed=0
+    swept:
+      algo.lam: '0.35'
+      seed: '0'
+  algo.lam=0.35__seed=1:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0.35
+    - seed=1
+    swept:
+      algo.lam: '0.35'
+      seed: '1'
+  algo.lam=0.35__seed=2:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0.35
+    - seed=2
+    swept:
+      algo.lam: '0.35'
+      seed: '2'
+  algo.lam=0.35__seed=3:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0.35
+    - seed=3
+    swept:
+      algo.lam: '0.35'
+      seed: '3'
+  algo.lam=0.35__seed=4:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=0.35
+    - seed=4
+    swept:
+      algo.lam: '0.35'
+      seed: '4'
+  algo.lam=1__seed=0:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1
+    - seed=0
+    swept:
+      algo.lam: '1'
+      seed: '0'
+  algo.lam=1__seed=1:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1
+    - seed=1
+    swept:
+      algo.lam: '1'
+      seed: '1'
+  algo.lam=1__seed=2:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1
+    - seed=2
+    swept:
+      algo.lam: '1'
+      seed: '2'
+  algo.lam=1__seed=3:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1
+    - seed=3
+    swept:
+      algo.lam: '1'
+      seed: '3'
+  algo.lam=1__seed=4:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1
+    - seed=4
+    swept:
+      algo.lam: '1'
+      seed: '4'
+  algo.lam=1.5__seed=0:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1.5
+    - seed=0
+    swept:
+      algo.lam: '1.5'
+      seed: '0'
+  algo.lam=1.5__seed=1:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1.5
+    - seed=1
+    swept:
+      algo.lam: '1.5'
+      seed: '1'
+  algo.lam=1.5__seed=2:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1.5
+    - seed=2
+    swept:
+      algo.lam: '1.5'
+      seed: '2'
+  algo.lam=1.5__seed=3:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1.5
+    - seed=3
+    swept:
+      algo.lam: '1.5'
+      seed: '3'
+  algo.lam=1.5__seed=4:
+    overrides:
+    - path=path2
+    - run.episodes=200
+    - algo.lam=1.5
+    - seed=4
+    swept:
+      algo.lam: '1.5'
+      seed: '4'
