@@ -165,7 +165,7 @@ PAPER_SWEEP          := $(PAPER_OVERRIDES) run.episodes=$(PAPER_EPISODES) --seed
 PAPER_PLAN           := $(PY) -m lsacpid.experiments.study_plan --seeds $(PAPER_SEEDS) --model-seeds $(PAPER_MODEL_SEEDS) \
 	--episodes $(PAPER_EPISODES) --model-episodes $(PAPER_MODEL_EPISODES) --trials $(PAPER_TRIALS) \
 	--real-trials $(PAPER_REAL_TRIALS) --robust-grid $(PAPER_ROBUST_GRID) --robust-trials $(PAPER_ROBUST_TRIALS) \
-	--workers $(PAPER_WORKERS)
+	--workers $(PAPER_WORKERS) --study $(PAPER_DIR)
 PAPER_SEARCH         := $(PAPER_OVERRIDES) --budget-from $(PAPER_DIR)/lambda --trials $(PAPER_TRIALS) --workers $(PAPER_WORKERS) $(BACKEND_ARGS)
 PAPER_FIXED          := $(PAPER_DIR)/fixed_pid
 PAPER_T0             := $(shell date +%s)

@@ -455,6 +455,41 @@ def test_the_study_plan_counts_jobs_and_projects_wall_time():
     half = sum(s.wall_s(2) for s in steps[:1])
     line = study_plan.eta_line(steps, 2, 1, 2 * half, 0.0)  # twice as slow as planned
     left = 2 * sum(s.wall_s(2) for s in steps[1:])
-    assert line.startswith("study: 1/12 steps done (λ study last) in ") and f"about {left / 60:.0f} min left" in line
+    assert line.startswith("study: 1/12 steps done (λ study last) in ") and f"about {left / 3600:.1f} h left" in line
     assert study_plan.main(["--workers", "0"]) == 2 and study_plan.main(["--after", "13", "--since", "0"]) == 2
     assert study_plan.main(["--robust-grid", "nosuch"]) == 2
+
+
+def test_the_study_plan_of_a_resumed_study_counts_what_is_finished_and_scales_only_by_what_ran(tmp_path, capsys):
+    """A resumed make paper skips its finished jobs: the plan says what is left, and the ETA is
+    scaled by the jobs run since the start alone (the skipped ones took no time)."""
+    import os
+
+    from lsacpid.experiments import study_plan
+
+    steps, t0 = study_plan.paper_steps(5, 3, 200, 400, 20, 10, 16, 10), 1_000_000.0
+    for k in range(20):  # the λ study: 18 trainings finished before this start, 2 since
+        done = tmp_path / "lambda" / f"trial{k}" / "DONE.json"
+        done.parent.mkdir(parents=True)
+        done.write_text("{}")
+        os.utime(done, (t0 - 10 if k < 18 else t0 + 10,) * 2)
+    search = tmp_path / "fixed_pid" / "nominal" / "path=path2__sampler=random__seed=0"
+    search.mkdir(parents=True)
+    for name in ("search.yaml", "study.db", "test_path2__trials=20.csv"):  # a finished and tested search
+        (search / name).write_text("x")
+    (tmp_path / "lambda" / "trial0" / "eval.csv").write_text("x")  # not a test
+    before = [study_plan.finished_jobs(s, tmp_path, before=t0) for s in steps]
+    now = [study_plan.finished_jobs(s, tmp_path) for s in steps]
+    assert before[0] == (18,) and now[0] == (20,) and now[1] == (1, 1) and before[1] == (0, 0)
+    assert all(not any(f) for f in now[2:])
+    # the two trainings run took 2 x plan (one makespan: two workers): the rest at that rate, less the search done
+    lam = steps[0].parts[0].cost_s
+    line = study_plan.eta_line(steps, 2, 1, 2 * lam, t0, before, now)
+    left = 2 * sum(s.wall_s(2) for s in study_plan._left(steps[1:], now[1:]))
+    assert "in 21 min (18 jobs finished before, skipped); about " + f"{left / 3600:.1f} h left" in line, line
+    assert study_plan.main(["--study", str(tmp_path)]) == 0
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert last.startswith(f"  finished in {tmp_path} (make paper skips them): 20 trainings, 1 searches, 1 test jobs; "
+                           "left: ") and "CPU-hours, wall" in last
+    assert study_plan.main(["--study", str(tmp_path / "nosuch")]) == 0  # a study not started: the plan alone
+    assert capsys.readouterr().out.splitlines()[-1].startswith("  total: 71 trainings")

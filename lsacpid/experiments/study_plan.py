@@ -14,9 +14,14 @@ projected at the learners' env-step budget times the measured CPU cost of a sear
 projection: the costs are CPU seconds per episode on that machine, and they scale with the
 episode budgets only roughly (early failing episodes are short).
 
-Between steps ``make paper`` calls it again with ``--after K --since T0`` (K plan steps done,
-the study started at Unix time T0): one line with the whole study's ETA, the plan's remaining
-wall time scaled by how long the steps done took against their plan.
+A resumed study (``make paper-restore``, or ``make paper`` again after a stop) skips what it
+has finished. With ``--study DIR`` the plan counts each step's finished jobs from the files they
+leave in the study folder (a training's ``DONE.json``, a search's ``search.yaml``, a test's CSV:
+``Part.marks``) and prints what is left. Between steps ``make paper`` calls it again with
+``--after K --since T0 --study DIR`` (K plan steps done, this ``make paper`` started at Unix time
+T0): one line with the study's ETA, the plan's wall time of the jobs still to run scaled by how
+long the jobs run since T0 took against their plan (jobs finished before T0 were skipped and took
+no time; scaling by them made a resumed study's ETA hours too early).
 """
 
 from __future__ import annotations
@@ -26,7 +31,8 @@ import heapq
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 from lsacpid.errors import LsacpidError
 from lsacpid.sim import conditions
@@ -70,27 +76,74 @@ SAMPLERS, OTHER_PATHS = 3, 2
 
 
 @dataclass(frozen=True)
+class Part:
+    """Jobs of one kind in a step: the kind ("training", "search", "test" or "serial", the
+    in-process part), how many, each one's CPU seconds, and the files a finished one leaves
+    (globs under the study folder; ``jobs_per_mark`` jobs per file)."""
+
+    kind: str
+    count: int
+    cost_s: float
+    marks: tuple[str, ...]
+    jobs_per_mark: int = 1
+
+
+@dataclass(frozen=True)
 class Step:
-    """One step of the study: its parallel jobs' CPU seconds and its in-process CPU seconds."""
+    """One step of the study: its parts, each a set of jobs run in parallel with the others."""
 
     name: str
-    trainings: int
-    tests: int
-    jobs: tuple[float, ...]
-    serial_s: float = 0.0
-    searches: int = 0
+    parts: tuple[Part, ...]
+
+    def count(self, kind: str) -> int:
+        """The jobs of ``kind`` in the step."""
+        return sum(p.count for p in self.parts if p.kind == kind)
+
+    @property
+    def trainings(self) -> int:
+        return self.count("training")
+
+    @property
+    def searches(self) -> int:
+        return self.count("search")
+
+    @property
+    def tests(self) -> int:
+        return self.count("test")
 
     @property
     def cpu_s(self) -> float:
-        return sum(self.jobs) + self.serial_s
+        return sum(p.count * p.cost_s for p in self.parts)
 
     def wall_s(self, workers: int) -> float:
-        """Makespan on ``workers``: longest job first onto the least loaded worker; the serial
-        part is one more job."""
+        """Makespan on ``workers``: longest job first onto the least loaded worker."""
         loads = [0.0] * max(1, workers)
-        for cost in sorted((*self.jobs, self.serial_s), reverse=True):
+        for cost in sorted((p.cost_s for p in self.parts for _ in range(p.count)), reverse=True):
             heapq.heapreplace(loads, loads[0] + cost)
         return max(loads)
+
+    def with_counts(self, counts: Sequence[int]) -> Step:
+        """The step with ``counts`` jobs per part (the jobs left, or those run)."""
+        return replace(self, parts=tuple(replace(p, count=n) for p, n in zip(self.parts, counts, strict=True)))
+
+
+def finished_jobs(step: Step, study: Path, before: float | None = None) -> tuple[int, ...]:
+    """Per part of ``step``, how many of its jobs have finished in the study folder ``study``
+    (the files they leave, at most the part's count); with ``before``, only those whose file was
+    written before that Unix time."""
+    def n(part: Part) -> int:
+        files = {f for g in part.marks for f in study.glob(g)
+                 if f.is_file() and (before is None or f.stat().st_mtime < before)}
+        return min(part.count, len(files) * part.jobs_per_mark)
+    return tuple(n(p) for p in step.parts)
+
+
+def _training(count: int, cost_s: float, *folders: str) -> Part:
+    return Part("training", count, cost_s, tuple(f"{d}/*/DONE.json" for d in folders))
+
+
+def _tests(count: int, cost_s: float, *folders: str) -> Part:
+    return Part("test", count, cost_s, tuple(f"{d}/test_*.csv" for d in folders))
 
 
 def lsac_s(episodes: int) -> float:
@@ -107,58 +160,94 @@ def paper_steps(seeds: int, model_seeds: int, episodes: int, model_episodes: int
     searches = SAMPLERS * seeds + OTHER_PATHS + seeds  # path 2 by sampler, paths 1 and 3, path 2 randomised
     search_s = episodes * TRAIN_STEPS_PER_EPISODE * SEARCH_S_PER_STEP
     robust_jobs = ROBUST_CONTENDERS * seeds * robust_conditions * PATHS
-    return [
-        Step("λ study", LAMBDAS * seeds, 0, (lsac_s(episodes),) * (LAMBDAS * seeds)),
-        Step("fixed PID searches", 0, searches, (search_s,) * searches + (trials * test,) * searches,
-             searches=searches),
-        Step("ablation", seeds, 0, (lsac_s(episodes),) * seeds),
-        Step("SB3's SAC", seeds, 0, (episodes * SB3_S_PER_EPISODE_200,) * seeds),
-        Step("smooth gains", (CAPS_SWEEPS + PLAIN_SWEEPS) * seeds, 0,
-             (CAPS_UPDATE_FACTOR * lsac_s(episodes),) * (CAPS_SWEEPS * seeds) + (lsac_s(episodes),) * (PLAIN_SWEEPS * seeds)),
-        Step("randomised", RANDOMIZED_SWEEPS * seeds, 0, (lsac_s(episodes),) * (RANDOMIZED_SWEEPS * seeds)),
-        Step("robustness tests", 0, robust_jobs, (TEST_JOB_S + robust_trials * test,) * robust_jobs),
-        Step("Models 1-3", PATHS * model_seeds, 0, (lsac_s(model_episodes),) * (PATHS * model_seeds)),
-        Step("Tables 2-3 tests", 0, PATHS * model_seeds * PATHS, (trials * test,) * (PATHS * model_seeds * PATHS)),
-        Step("Tables 4-5 models", 2, 0, (lsac_s(model_episodes),) * 2),
-        Step("Tables 4-5 tests", 0, REAL_TEST_JOBS, (real_trials * test,) * REAL_TEST_JOBS,
-             serial_s=(REAL_BASELINE_PATHS * real_trials + 4) * test),
-        Step("fixed PID", 0, PATHS, (trials * test,) * PATHS),
+    smooth_s = (CAPS_UPDATE_FACTOR * lsac_s(episodes), lsac_s(episodes))
+    return [  # the folders are the Makefile's: PAPER_DIR/<sweep name>, fixed_pid/, robustness/, tables/, real/
+        Step("λ study", (_training(LAMBDAS * seeds, lsac_s(episodes), "lambda"),)),
+        Step("fixed PID searches", (Part("search", searches, search_s, ("fixed_pid/*/*/search.yaml",)),
+                                    _tests(searches, trials * test, "fixed_pid/*/*"))),
+        Step("ablation", (_training(seeds, lsac_s(episodes), "obs_prev_reward"),)),
+        Step("SB3's SAC", (_training(seeds, episodes * SB3_S_PER_EPISODE_200, "sb3"),)),
+        Step("smooth gains", (_training(CAPS_SWEEPS * seeds, smooth_s[0], "caps", "residual_caps"),
+                              _training(PLAIN_SWEEPS * seeds, smooth_s[1], "residual", "auto_alpha"))),
+        Step("randomised", (_training(RANDOMIZED_SWEEPS * seeds, lsac_s(episodes), "randomized"),)),
+        Step("robustness tests", (_tests(robust_jobs, TEST_JOB_S + robust_trials * test, "lambda/*", "randomized/*",
+                                         "robustness/gains_tests/*"),)),
+        Step("Models 1-3", (_training(PATHS * model_seeds, lsac_s(model_episodes), "tables"),)),
+        Step("Tables 2-3 tests", (_tests(PATHS * model_seeds * PATHS, trials * test, "tables/*"),)),
+        Step("Tables 4-5 models", (_training(2, lsac_s(model_episodes), "real"),)),
+        Step("Tables 4-5 tests", (_tests(REAL_TEST_JOBS, real_trials * test, "real/*"),
+                                  Part("serial", 1, (REAL_BASELINE_PATHS * real_trials + 4) * test,
+                                       ("real_tables.csv",)))),
+        Step("fixed PID", (Part("test", PATHS, trials * test, ("baseline.csv",), jobs_per_mark=PATHS),)),
     ]
 
 
-def plan_text(steps: Sequence[Step], workers: Sequence[int]) -> str:
-    """The plan as plain lines: one per step, then the totals and the wall time per worker count."""
+Counts = Sequence[Sequence[int]]  # per step, per part: a number of jobs
+
+
+def _jobs_text(trainings: int, searches: int, tests: int) -> str:
+    return f"{trainings} trainings, {searches} searches, {tests} test jobs"
+
+
+def _left(steps: Sequence[Step], finished: Counts) -> list[Step]:
+    """The steps with only their jobs not yet finished."""
+    return [s.with_counts([p.count - n for p, n in zip(s.parts, f, strict=True)]) for s, f in zip(steps, finished)]
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds / 60:.0f} min" if seconds < 90 * 60 else f"{seconds / 3600:.1f} h"
+
+
+def _walls(steps: Sequence[Step], workers: Sequence[int]) -> str:
+    return ", ".join(f"{sum(s.wall_s(n) for s in steps) / 3600:.1f} h on {n} worker{'s' if n != 1 else ''}"
+                     for n in workers)
+
+
+def plan_text(steps: Sequence[Step], workers: Sequence[int], finished: Counts | None = None, where: str = "") -> str:
+    """The plan as plain lines: one per step, then the totals and the wall time per worker count;
+    with ``finished`` (``finished_jobs`` per step, in the study folder ``where``) and any job
+    finished, one more line: what is finished and what is left."""
     lines = ["plan of make paper (per-job costs measured on the full study, docs/paper_study.md; a projection):"]
     for s in steps:
         what = ", ".join(p for p in (f"{s.trainings} trainings" if s.trainings else "",
                                      f"{s.searches} searches" if s.searches else "",
                                      f"{s.tests} test jobs" if s.tests else "",
-                                     "in-process tests" if s.serial_s and not s.tests else "") if p)
+                                     "in-process tests" if s.count("serial") and not s.tests else "") if p)
         lines.append(f"  {s.name:<18} {what:<26} {s.cpu_s / 3600:6.2f} CPU-h")
-    trainings, tests = sum(s.trainings for s in steps), sum(s.tests for s in steps)
-    searches = sum(s.searches for s in steps)
-    cpu = sum(s.cpu_s for s in steps)
-    walls = ", ".join(f"{sum(s.wall_s(n) for s in steps) / 3600:.1f} h on {n} worker{'s' if n != 1 else ''}"
-                      for n in workers)
-    lines.append(f"  total: {trainings} trainings, {searches} searches, {tests} test jobs, {cpu / 3600:.1f} CPU-hours; "
-                 f"wall {walls}")
+    jobs = _jobs_text(sum(s.trainings for s in steps), sum(s.searches for s in steps), sum(s.tests for s in steps))
+    lines.append(f"  total: {jobs}, {sum(s.cpu_s for s in steps) / 3600:.1f} CPU-hours; wall {_walls(steps, workers)}")
+    if finished is not None and any(n for f in finished for n in f):
+        left = _left(steps, finished)
+        done = [s.with_counts(f) for s, f in zip(steps, finished)]
+        jobs = _jobs_text(sum(s.trainings for s in done), sum(s.searches for s in done), sum(s.tests for s in done))
+        lines.append(f"  finished in {where} (make paper skips them): {jobs}; left: {sum(s.cpu_s for s in left) / 3600:.1f} CPU-hours, "
+                     f"wall {_walls(left, workers)}")
     return "\n".join(lines)
 
 
-def eta_line(steps: Sequence[Step], workers: int, after: int, elapsed_s: float, now: float) -> str:
-    """"study: K/N steps done (names) in T; ETA of the whole study ...": the remaining steps'
-    planned wall time on ``workers`` scaled by elapsed / planned for the steps done (1 when
-    those were planned to take no time)."""
+def eta_line(steps: Sequence[Step], workers: int, after: int, elapsed_s: float, now: float,
+             before: Counts | None = None, finished: Counts | None = None) -> str:
+    """"study: K/N steps done (name last) in T; about M min left ...": the planned wall time on
+    ``workers`` of the jobs not finished, scaled by elapsed / planned for the jobs run since the
+    study started (1 when none ran: all skipped). ``before`` and ``finished``: ``finished_jobs``
+    per step at the start and now; without them, none before and the steps done wholly."""
     import datetime as dt
 
-    planned = [s.wall_s(workers) for s in steps]
-    done = sum(planned[:after])
-    scale = elapsed_s / done if done > 0 else 1.0
-    left = sum(planned[after:]) * scale
+    none = [[0] * len(s.parts) for s in steps]
+    before = before if before is not None else none
+    finished = finished if finished is not None else [
+        [p.count for p in s.parts] if k < after else z for k, (s, z) in enumerate(zip(steps, none))]
+    if after == len(steps):
+        return f"study: {len(steps)}/{len(steps)} steps done in {elapsed_s / 60:.0f} min"
+    ran = sum(s.with_counts([n - b for n, b in zip(f, f0, strict=True)]).wall_s(workers)
+              for s, f, f0 in zip(steps[:after], finished, before))
+    scale = elapsed_s / ran if ran > 0 else 1.0
+    left = sum(s.wall_s(workers) for s in _left(steps[after:], finished[after:])) * scale
+    skipped = sum(b for f0 in before[:after] for b in f0)
     at = dt.datetime.fromtimestamp(now + left, dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    return (f"study: {after}/{len(steps)} steps done ({steps[after - 1].name} last) in {elapsed_s / 60:.0f} min; "
-            f"about {left / 60:.0f} min left on {workers} workers, ETA {at}" if after < len(steps) else
-            f"study: {len(steps)}/{len(steps)} steps done in {elapsed_s / 60:.0f} min")
+    return (f"study: {after}/{len(steps)} steps done ({steps[after - 1].name} last) in {elapsed_s / 60:.0f} min"
+            + (f" ({skipped} jobs finished before, skipped)" if skipped else "")
+            + f"; about {_duration(left)} left on {workers} workers, ETA {at}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -172,6 +261,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--workers", default="2", help="comma-separated worker counts (e.g. 2,8,32,64)")
     parser.add_argument("--after", type=int, default=None, help="plan steps done: print the ETA line instead")
     parser.add_argument("--since", type=float, default=None, help="Unix time the study started (with --after)")
+    parser.add_argument("--study", type=Path, default=None,
+                        help="the study folder (PAPER_DIR): count the jobs finished there, skipped by make paper")
     args = parser.parse_args(argv)
     try:
         workers = [int(w) for w in args.workers.split(",")]
@@ -194,9 +285,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"error: --after must be 1..{len(steps)}, with --since", file=sys.stderr)
             return 2
         now = time.time()
-        print(eta_line(steps, workers[0], args.after, now - args.since, now), flush=True)
+        counts = None if args.study is None else (
+            [finished_jobs(s, args.study, before=args.since) for s in steps], [finished_jobs(s, args.study) for s in steps])
+        print(eta_line(steps, workers[0], args.after, now - args.since, now, *(counts or ())), flush=True)
         return 0
-    print(plan_text(steps, workers), flush=True)
+    finished = None if args.study is None else [finished_jobs(s, args.study) for s in steps]
+    print(plan_text(steps, workers, finished, str(args.study)), flush=True)
     return 0
 
 
