@@ -127,9 +127,11 @@ robustness: install
 #     (algo.auto_alpha=true);
 #  6. robustness (issue 25, docs/conditions.md): LSAC (lambda = 1) and SAC (lambda = 0) trained
 #     domain-randomised (sim=randomized), the same budget and seeds (randomized/); then make
-#     robustness on PAPER_ROBUST_GRID x paths 1-3, PAPER_ROBUST_TRIALS trials each, of the six
-#     contenders of every seed: the lambda study's and the randomised sweep's lambda = 1 and 0 runs
-#     and the fixed PIDs tuned nominal and randomised, fixed_pid/{nominal,randomized}/seed=K.yaml
+#     robustness on PAPER_ROBUST_GRID x paths 1-3, PAPER_ROBUST_TRIALS trials each, of the seven
+#     contenders of every seed: the lambda study's and the randomised sweep's lambda = 1 and 0 runs,
+#     the fixed PIDs tuned nominal and randomised, fixed_pid/{nominal,randomized}/seed=K.yaml, and the
+#     best of step 5's sweeps by a rule fixed beforehand (lsacpid.experiments.smooth_contender: the
+#     highest IQM final success, then the lowest |e_m|; smooth_contender.txt names its runs)
 #     (robustness/robustness.{csv,md,png});
 #  7. Models 1-3 over PAPER_MODEL_SEEDS seeds of PAPER_MODEL_EPISODES episodes (400, the shipped
 #     models' budget: seed 0 is the shipped model) tested on every path (make tables: Tables 2-3);
@@ -156,7 +158,8 @@ PAPER_OVERRIDES      ?=
 PAPER_ROBUST_GRID    ?= robustness
 PAPER_ROBUST_TRIALS  ?= 10
 # Its contenders, per seed K: LSAC and SAC trained nominal (the lambda study's runs) and randomised,
-# and the fixed PIDs tuned nominal and randomised (the files of the fixed-PID search step).
+# and the fixed PIDs tuned nominal and randomised (the files of the fixed-PID search step); the
+# smooth-gains contender's runs are added when step 5 has chosen it (PAPER_SMOOTH_CONTENDER).
 PAPER_ROBUST_CONTROLLERS = $(strip $(foreach s,$(call seeds,$(PAPER_SEEDS)),$(foreach d,lambda randomized,\
 	$(foreach l,1 0,$(PAPER_DIR)/$(d)/algo.lam=$(l)__seed=$(s))) \
 	$(foreach t,nominal randomized,$(PAPER_DIR)/fixed_pid/$(t)/seed=$(s).yaml)))
@@ -168,6 +171,7 @@ PAPER_PLAN           := $(PY) -m lsacpid.experiments.study_plan --seeds $(PAPER_
 	--workers $(PAPER_WORKERS) --study $(PAPER_DIR)
 PAPER_SEARCH         := $(PAPER_OVERRIDES) --budget-from $(PAPER_DIR)/lambda --trials $(PAPER_TRIALS) --workers $(PAPER_WORKERS) $(BACKEND_ARGS)
 PAPER_FIXED          := $(PAPER_DIR)/fixed_pid
+PAPER_SMOOTH_CONTENDER := $(PAPER_DIR)/smooth_contender.txt
 PAPER_T0             := $(shell date +%s)
 paper: install
 	@$(PAPER_PLAN)
@@ -194,7 +198,10 @@ paper: install
 	@$(PAPER_PLAN) --after 5 --since $(PAPER_T0)
 	$(LSACPID) sweep-lambda algo.lam=1,0 path=path2 sim=randomized $(PAPER_SWEEP) --name randomized
 	@$(PAPER_PLAN) --after 6 --since $(PAPER_T0)
-	$(MAKE) --no-print-directory robustness ROBUST_CONTROLLERS="$(PAPER_ROBUST_CONTROLLERS)" ROBUST_GRID=$(PAPER_ROBUST_GRID) \
+	$(PY) -m lsacpid.experiments.smooth_contender $(foreach n,caps residual residual_caps auto_alpha,$(PAPER_DIR)/$(n)) \
+		--out $(PAPER_SMOOTH_CONTENDER)
+	$(MAKE) --no-print-directory robustness ROBUST_CONTROLLERS="$(PAPER_ROBUST_CONTROLLERS) $$(tr '\n' ' ' < $(PAPER_SMOOTH_CONTENDER))" \
+		ROBUST_GRID=$(PAPER_ROBUST_GRID) \
 		ROBUST_PATHS=path1,path2,path3 ROBUST_TRIALS=$(PAPER_ROBUST_TRIALS) ROBUST_WORKERS=$(PAPER_WORKERS) \
 		ROBUST_OUT=$(PAPER_DIR)/robustness
 	@$(PAPER_PLAN) --after 7 --since $(PAPER_T0)

@@ -177,6 +177,7 @@ SLOW: dict[str, set[str]] = {
         "test_report_refuses_an_existing_out_and_unknown_inputs_writing_nothing",
         "test_report_tables_statistics_figures_and_compute",
         "test_summary_sentences_state_each_verdict_with_its_numbers",
+        "test_the_smooth_gains_contender_is_the_sweep_of_highest_final_success_then_lowest_e_m",
     },
     "test_robustness.py": {
         "test_a_killed_worker_costs_only_its_own_test_which_is_started_again",

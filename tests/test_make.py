@@ -65,7 +65,7 @@ def test_make_paper_runs_every_step_and_writes_a_report_linking_every_table_and_
         assert stranger.returncode == 2 and "Traceback" not in stranger.stderr, stranger.stderr
         assert re.match(rf"error: cannot start/connect Ray at {re.escape(address)}: .*InvalidAuthToken",
                         stranger.stderr.splitlines()[-1]), stranger.stderr
-    assert done.stdout.startswith("plan of make paper") and "total: 17 trainings, 6 searches, 60 test jobs" in done.stdout
+    assert done.stdout.startswith("plan of make paper") and "total: 17 trainings, 6 searches, 66 test jobs" in done.stdout
     assert "study: 1/12 steps done (λ study last)" in done.stdout and "study: 2/12 steps done (fixed PID searches last)" \
         in done.stdout and "study: 5/12 steps done (smooth gains last)" in done.stdout \
         and "study: 7/12 steps done (robustness tests last)" in done.stdout and "study: 12/12 steps done" in done.stdout
@@ -152,13 +152,17 @@ def check_fixed_pid(fixed: Path, lsac: Path) -> None:
 
 
 def check_robustness(paper: Path) -> None:
-    """The robustness step: the six contenders of seed 0 (LSAC and SAC trained nominal and
-    randomised, the two fixed PIDs) on the grid x paths 1-3, and every table and the heat map."""
+    """The robustness step: the seven contenders of seed 0 (LSAC and SAC trained nominal and
+    randomised, the two fixed PIDs, the smooth-gains sweep the rule chose) on the grid x paths
+    1-3, and every table and the heat map."""
     with open(paper / "robustness" / "robustness.csv", newline="") as f:
         rows = list(csv.DictReader(f))
+    [smooth] = (paper / "smooth_contender.txt").read_text().splitlines()
+    assert Path(smooth).parent.parent == paper and Path(smooth).parent.name in ("caps", "residual", "residual_caps",
+                                                                                 "auto_alpha")
     assert [r["source"] for r in rows[::6]] == [
         *(str(paper / d / f"algo.lam={lam}__seed=0") for d in ("lambda", "randomized") for lam in (1, 0)),
-        *(str(paper / "fixed_pid" / t / "seed=0.yaml") for t in ("nominal", "randomized"))]
+        *(str(paper / "fixed_pid" / t / "seed=0.yaml") for t in ("nominal", "randomized")), smooth]
     assert {(r["condition"], r["path"], r["trials"]) for r in rows} == {
         (c, f"path{i}", "1") for c in ("nominal", "rated_payload_wet_tile") for i in (1, 2, 3)}
     assert "## Successes per path" in (paper / "robustness" / "robustness.md").read_text()

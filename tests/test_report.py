@@ -314,3 +314,33 @@ def test_smooth_gains_section_sets_each_variant_beside_plain_lsac_and_the_fixed_
     # a variant of another budget has no plain LSAC to stand beside: no section
     found = report.read_inputs([write_sweep(tmp_path / "short", seeds=1, episodes=100), caps])
     assert report.smooth_gain_sets(found.sweeps, found.groups) == []
+
+
+def test_the_smooth_gains_contender_is_the_sweep_of_highest_final_success_then_lowest_e_m(tmp_path, capsys):
+    """make paper's robustness step tests one smooth-gains sweep beside the others: the rule reads
+    the training scores alone (IQM final success, then IQM |e_m|), and writes the chosen runs."""
+    from lsacpid.experiments import smooth_contender
+
+    ok, em = (lambda s: (lambda row: 1)), (lambda v: (lambda s: (lambda row: v)))
+    caps = write_variant_sweep(tmp_path / "caps", 3, {"algo": {"caps_temporal": 7.5}}, success=lambda s: (lambda row: 0),
+                               mean_abs_em=em(0.01))  # the lowest |e_m|, but never a success
+    residual = write_variant_sweep(tmp_path / "residual", 3, {"control": {"centre": [2.0, 0.3, 3.0, 2.0, 0.5, 3.0]}},
+                                   success=ok, mean_abs_em=em(0.2))
+    auto = write_variant_sweep(tmp_path / "auto_alpha", 3, {"algo": {"auto_alpha": True}}, success=ok,
+                               mean_abs_em=em(0.1))  # residual's success, lower |e_m|: chosen
+    ranked = smooth_contender.rank([caps, residual, auto])
+    assert [s.name for s, _, _ in ranked] == ["auto_alpha", "residual", "caps"]
+    assert ranked[0][2] == pytest.approx((1.0, 0.1)) and ranked[2][2][0] == 0.0
+    out = tmp_path / "contender.txt"
+    assert smooth_contender.main([str(caps), str(residual), str(auto), "--out", str(out)]) == 0
+    assert out.read_text().splitlines() == [str(auto / f"seed={s}") for s in range(3)]
+    assert capsys.readouterr().out.startswith("smooth-gains contender for robustness: auto_alpha (IQM final success / "
+                                              "mean |e_m|: auto_alpha 1 / 0.1 (3 seeds); residual 1 / 0.2 (3 seeds); "
+                                              "caps 0 / 0.01 (3 seeds)) -> ")
+    # bad input: one line, exit 2, nothing written
+    out.unlink()
+    for args in ([str(caps), str(tmp_path / "nosuch")], [str(caps / "seed=0")], [str(caps), "--out", str(tmp_path)]):
+        args = args if "--out" in args else [*args, "--out", str(out)]
+        assert smooth_contender.main(args) == 2 and not out.exists()
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and err.count("\n") == 1, err

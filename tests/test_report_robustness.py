@@ -18,8 +18,11 @@ SEEDS = 4  # 4 against 4 seeds: an exact Mann-Whitney p of 0.029 when one side i
 #: condition -> its grid values (wet_tile and pitch_down lie outside every trained/tuned range)
 GRID = {"nominal": {}, "carpet": {"floor_friction": 0.8}, "wet_tile": {"floor_friction": 0.3},
         "pitch_down": {"pitch_error_deg": 3.0}}
-RUNS = {("lambda", 1): [], ("lambda", 0): [], ("randomized", 1): ["sim=randomized"],
-        ("randomized", 0): ["algo.lam=0", "sim=randomized"]}
+#: (sweep, λ) -> (contender, the training's overrides); the residual sweep: make paper's smooth-gains contender
+RUNS = {("lambda", 1): ("LSAC-PID, trained nominal", []), ("lambda", 0): ("SAC-PID, trained nominal", []),
+        ("randomized", 1): ("LSAC-PID, trained randomised", ["sim=randomized"]),
+        ("randomized", 0): ("SAC-PID, trained randomised", ["sim=randomized"]),
+        ("residual", 1): ("LSAC-PID + residual gains, trained nominal", ["control.centre=[2,0.3,3,2,0.5,3]"])}
 
 
 @pytest.fixture(autouse=True)
@@ -29,13 +32,12 @@ def fewer_bootstrap_reps(monkeypatch):
 
 @pytest.fixture(scope="module")
 def controllers(tmp_path_factory) -> dict[str, list[Path]]:
-    """make paper's layout: the λ study's and the randomised sweep's λ = 1 and 0 runs (config
-    only) and the fixed PIDs' gains files, seeds 0-3, by contender."""
+    """make paper's layout: the λ study's and the randomised sweep's λ = 1 and 0 runs and the
+    smooth-gains contender's (config only) and the fixed PIDs' gains files, seeds 0-3, by contender."""
     root = tmp_path_factory.mktemp("paper")
     found: dict[str, list[Path]] = {}
-    for (sweep, lam), extra in RUNS.items():
+    for (sweep, lam), (name, extra) in RUNS.items():
         cfg = compose(["path=path2", f"algo.lam={lam}", *extra])
-        name = f"{'LSAC' if lam else 'SAC'}-PID, trained {'randomised' if sweep == 'randomized' else 'nominal'}"
         for k in range(SEEDS):
             run = root / sweep / f"algo.lam={lam}__seed={k}"
             run.mkdir(parents=True)
@@ -87,8 +89,8 @@ def test_the_section_tables_pois_held_out_conditions_and_a_verdict_that_follows_
     files = report.write_report([wins], out)
     text = out.read_text()
     section = section_of(text)
-    names = ["fixed PID, tuned nominal", FIXED, "LSAC-PID, trained nominal", LEARNED, "SAC-PID, trained nominal",
-             "SAC-PID, trained randomised"]
+    names = ["fixed PID, tuned nominal", FIXED, "LSAC-PID + residual gains, trained nominal", "LSAC-PID, trained nominal",
+             LEARNED, "SAC-PID, trained nominal", "SAC-PID, trained randomised"]
     assert section.count("| condition | " + " | ".join(names) + " |") == 2  # success and |e_m|
     assert "n per contender: " + ", ".join(f"{n} 4" for n in names) in section
     for held, cond in ((True, "wet_tile"), (True, "pitch_down"), (False, "carpet"), (False, "nominal")):

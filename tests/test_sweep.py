@@ -435,7 +435,7 @@ def test_the_study_plan_counts_jobs_and_projects_wall_time():
     from lsacpid.experiments import study_plan
 
     steps = study_plan.paper_steps(5, 3, 200, 400, 20, 10, 16, 10)
-    assert sum(s.trainings for s in steps) == 71 and sum(s.tests for s in steps) == 1498
+    assert sum(s.trainings for s in steps) == 71 and sum(s.tests for s in steps) == 1738
     lam, fixed, smooth, randomised, robust = steps[0], steps[1], steps[4], steps[5], steps[6]
     # the fixed PID: 3 samplers x 5 seeds on path 2, paths 1 and 3, 5 randomised; each at the learners'
     # env steps (200 episodes of 660) times a search step's measured CPU cost, and each search's test
@@ -444,14 +444,14 @@ def test_the_study_plan_counts_jobs_and_projects_wall_time():
     assert lam.cpu_s == pytest.approx(20 * 206 * 60 / 20)  # 20 trainings of the measured 10.3 CPU-min
     # the smooth-gains step: 10 CAPS trainings at 1.32 x that (CAPS's cost per update), 10 plain ones
     assert smooth.name == "smooth gains" and smooth.cpu_s == pytest.approx((10 * 1.32 + 10) * 206 * 60 / 20)
-    # robustness: LSAC and SAC trained randomised at the λ-study rate, then 6 contenders x 5 seeds on
+    # robustness: LSAC and SAC trained randomised at the λ-study rate, then 7 contenders x 5 seeds on
     # 16 conditions x 3 paths, one job each (its start and 10 test episodes)
     assert randomised.trainings == 10 and randomised.cpu_s == pytest.approx(10 * 206 * 60 / 20)
-    assert robust.tests == 1440 and robust.cpu_s == pytest.approx(1440 * (0.04 + 10 * 20 * 60 / 700))
+    assert robust.tests == 1680 and robust.cpu_s == pytest.approx(1680 * (0.04 + 10 * 20 * 60 / 700))
     assert lam.wall_s(2) == pytest.approx(lam.cpu_s / 2) and lam.wall_s(64) == pytest.approx(lam.cpu_s / 20)
     text = study_plan.plan_text(steps, [2, 64])
-    assert text.splitlines()[-1].startswith("  total: 71 trainings, 22 searches, 1498 test jobs, 24.0 CPU-hours; "
-                                            "wall 12.4 h on 2 workers")
+    assert text.splitlines()[-1].startswith("  total: 71 trainings, 22 searches, 1738 test jobs, 25.1 CPU-hours; "
+                                            "wall 13.0 h on 2 workers")
     half = sum(s.wall_s(2) for s in steps[:1])
     line = study_plan.eta_line(steps, 2, 1, 2 * half, 0.0)  # twice as slow as planned
     left = 2 * sum(s.wall_s(2) for s in steps[1:])

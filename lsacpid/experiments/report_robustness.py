@@ -5,8 +5,9 @@ beat the best fixed gains?" gets an answer generated from the numbers, the null 
 Contenders and their units (seeds):
 
 - a run folder (``kind`` run) belongs to the contender of its config: LSAC-PID (λ = 1), SAC-PID
-  (λ = 0) or another λ, SB3's SAC where ``train-sb3`` wrote it, trained nominal or randomised
-  (``sim.randomize`` set); its unit is the run's seed. Run folders are read where
+  (λ = 0) or another λ, SB3's SAC where ``train-sb3`` wrote it, with what it adds (CAPS, residual
+  gains, a learned temperature), trained nominal or randomised (``sim.randomize`` set); its unit
+  is the run's seed. Run folders are read where
   ``robustness.csv`` names them (its ``source``, relative to where ``robustness`` ran).
 - a gains file (``kind`` gains) laid out as make paper's fixed-PID step writes them,
   ``fixed_pid/nominal/seed=K.yaml`` or ``fixed_pid/randomized/seed=K.yaml``, is the fixed PID
@@ -116,6 +117,9 @@ def _run_contender(source: Path, csv: Path) -> tuple[str, int, int, dict[str, tu
     lam = float(cfg.algo.lam)
     name = "LSAC-PID" if lam == 1.0 else "SAC-PID" if lam == 0.0 else f"λ={lam:g}"
     name += " (SB3's SAC)" if rundir.is_sb3_run(source) else ""
+    name += "".join(f" + {adds}" for on, adds in ((cfg.algo.caps_temporal or cfg.algo.caps_spatial, "CAPS"),
+                                                  (cfg.control.centre is not None, "residual gains"),
+                                                  (cfg.algo.auto_alpha, "learned temperature")) if on)
     ranges = cfg.sim.randomize.ranges()
     return f"{name}, trained {'randomised' if ranges else 'nominal'}", int(cfg.seed), int(cfg.run.episodes), ranges
 

@@ -51,20 +51,23 @@ LAMBDAS, PATHS, REAL_TEST_JOBS, REAL_BASELINE_PATHS = 4, 3, 6, 4
 #: The robustness step (issue 25, docs/conditions.md): two randomised sweeps (λ = 1 and 0,
 #: ``sim=randomized``) projected at the λ-study rate (the per-episode environment rebuild under a
 #: drawn condition measured 0.035 CPU s, about 1 % of that rate's 3.1 s per episode; a drawn
-#: condition can make episodes longer or shorter, which is not measured yet), then six contenders
-#: per seed (those four learned runs and the two fixed PIDs) tested on every condition of the
-#: grid and every path, one job each. ``TEST_JOB_S`` is a job's start: a process forked from the
+#: condition can make episodes longer or shorter, which is not measured yet), then seven
+#: contenders per seed (those four learned runs, the smooth-gains step's chosen run and the two
+#: fixed PIDs) tested on every condition of the grid and every path, one job each. ``TEST_JOB_S`` is a job's start: a process forked from the
 #: fork server, 0.04 s (``bench/bench_job_start.py``, against 5.9 s for a spawned one that imports
 #: torch and lsacpid again, at load 6.4), and its episodes cost ``TEST_S_PER_EPISODE`` (a quick
 #: check on the default plant gives less: 5 test laps of path 2 cost 1.3 CPU s each for the fixed
 #: PID and 2.0 for shipped Model 2, under load).
-RANDOMIZED_SWEEPS, ROBUST_CONTENDERS, TEST_JOB_S = 2, 6, 0.04
+RANDOMIZED_SWEEPS, ROBUST_CONTENDERS, TEST_JOB_S = 2, 7, 0.04
 #: The smooth-gains step's sweeps with CAPS (``caps``, ``residual_caps``) and without it
 #: (``residual``, ``auto_alpha``), and CAPS's cost per update against the plain one
 #: (``bench/bench_caps.py``, docs/BENCHMARKS.md: 6.46 against 4.90 ms). A CAPS training is
 #: projected at the LSAC rate times that factor, an upper bound: the update is most of a
 #: training step, not all of it. Residual gains and the learned temperature cost the LSAC rate.
 CAPS_SWEEPS, PLAIN_SWEEPS, CAPS_UPDATE_FACTOR = 2, 2, 1.32
+#: The smooth-gains step's sweeps (the Makefile's names), the two with CAPS first; the
+#: robustness step tests the one ``smooth_contender`` picks.
+SMOOTH_FOLDERS = ("caps", "residual_caps", "residual", "auto_alpha")
 #: The fixed-PID searches (``lsacpid search-gains``): env steps per training episode of our agent
 #: (the λ study's 132k steps per 200-episode training, docs/paper_study.md: a search's budget is
 #: the learners' env steps) and CPU seconds per search env step (the box search on path 2, 916.6 s
@@ -167,11 +170,11 @@ def paper_steps(seeds: int, model_seeds: int, episodes: int, model_episodes: int
                                     _tests(searches, trials * test, "fixed_pid/*/*"))),
         Step("ablation", (_training(seeds, lsac_s(episodes), "obs_prev_reward"),)),
         Step("SB3's SAC", (_training(seeds, episodes * SB3_S_PER_EPISODE_200, "sb3"),)),
-        Step("smooth gains", (_training(CAPS_SWEEPS * seeds, smooth_s[0], "caps", "residual_caps"),
-                              _training(PLAIN_SWEEPS * seeds, smooth_s[1], "residual", "auto_alpha"))),
+        Step("smooth gains", (_training(CAPS_SWEEPS * seeds, smooth_s[0], *SMOOTH_FOLDERS[:2]),
+                              _training(PLAIN_SWEEPS * seeds, smooth_s[1], *SMOOTH_FOLDERS[2:]))),
         Step("randomised", (_training(RANDOMIZED_SWEEPS * seeds, lsac_s(episodes), "randomized"),)),
         Step("robustness tests", (_tests(robust_jobs, TEST_JOB_S + robust_trials * test, "lambda/*", "randomized/*",
-                                         "robustness/gains_tests/*"),)),
+                                         *(f"{d}/*" for d in SMOOTH_FOLDERS), "robustness/gains_tests/*"),)),
         Step("Models 1-3", (_training(PATHS * model_seeds, lsac_s(model_episodes), "tables"),)),
         Step("Tables 2-3 tests", (_tests(PATHS * model_seeds * PATHS, trials * test, "tables/*"),)),
         Step("Tables 4-5 models", (_training(2, lsac_s(model_episodes), "real"),)),
