@@ -1,0 +1,6 @@
+overrides: []
+budget_steps: 159351
+search_episodes: 3
+trials: 20
+seed: 0
+raise_to_episode: true

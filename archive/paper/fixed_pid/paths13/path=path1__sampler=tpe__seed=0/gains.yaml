@@ -1,0 +1,31 @@
+# lsacpid baseline gains, per path (physical units; written by `lsacpid baseline --save`)
+path1:
+  gains:
+    kmp: 4.622414
+    kmi: 0.281005
+    kmd: 0.940565
+    kcp: 1.461454
+    kci: 0.330353
+    kcd: 3.677985
+  action:
+  - 0.467433
+  - -0.625327
+  - -0.767762
+  - -0.287095
+  - -0.779764
+  - -0.032109
+  search:
+    candidates: 121
+    episodes: 3
+    seed: 0
+    sampler: tpe
+    budget_steps: 159351
+    env_steps: 160069
+    cpu_s: 293.6
+    study: path1-tpe-seed0-3ep-a6f59a09f5
+    storage: sqlite:////work/wt_run/runs/paper/fixed_pid/paths13/path=path1__sampler=tpe__seed=0/study.db
+  test:
+    trials: 20
+    successes: 20
+    mean_abs_em: 0.0213
+    mean_steps: 443.1
