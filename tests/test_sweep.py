@@ -478,8 +478,9 @@ def test_the_study_plan_of_a_resumed_study_counts_what_is_finished_and_scales_on
     for name in ("search.yaml", "study.db", "test_path2__trials=20.csv"):  # a finished and tested search
         (search / name).write_text("x")
     (tmp_path / "lambda" / "trial0" / "eval.csv").write_text("x")  # not a test
-    before = [study_plan.finished_jobs(s, tmp_path, before=t0) for s in steps]
-    now = [study_plan.finished_jobs(s, tmp_path) for s in steps]
+    times = [study_plan.mark_times(s, tmp_path) for s in steps]
+    before = [study_plan.finished_jobs(s, t, before=t0) for s, t in zip(steps, times)]
+    now = [study_plan.finished_jobs(s, t) for s, t in zip(steps, times)]
     assert before[0] == (18,) and now[0] == (20,) and now[1] == (1, 1) and before[1] == (0, 0)
     assert all(not any(f) for f in now[2:])
     # the two trainings run took 2 x plan (one makespan: two workers): the rest at that rate, less the search done

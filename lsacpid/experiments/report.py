@@ -149,12 +149,7 @@ def _variant(setting: str) -> str:
     if not setting:
         return ""
     cfg = json.loads(setting)
-    algo, control = cfg["algo"], cfg["control"]
-    parts = [f"CAPS (λ_T {algo['caps_temporal']:g}, λ_S {algo['caps_spatial']:g}, σ {algo['caps_sigma']:g})"
-             if algo.get("caps_temporal") or algo.get("caps_spatial") else "",
-             f"residual gains (±{control['residual_range']:g} of each range)" if control.get("centre") is not None else "",
-             "learned temperature" if algo.get("auto_alpha") else ""]
-    return " + ".join(p for p in parts if p)
+    return " + ".join(full for _, full in report_robustness.variant_parts(cfg["algo"], cfg["control"]))
 
 
 def _without_variant(setting: str) -> str:

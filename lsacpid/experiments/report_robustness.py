@@ -27,6 +27,7 @@ every range a contender trained or tuned on (``sim=randomized``'s and the random
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import re
@@ -105,6 +106,18 @@ def _number_rows(csv: Path) -> list[dict]:
     return rows
 
 
+def variant_parts(algo: dict, control: dict) -> list[tuple[str, str]]:
+    """What a run's config (its ``algo`` and ``control`` nodes, as ``dataclasses.asdict`` gives
+    them) adds to plain LSAC, as (short name, name with its settings): CAPS, residual gains, a
+    learned temperature. The report's smooth-gains rows and the robustness contenders both name
+    runs by it."""
+    caps = f"CAPS (λ_T {algo['caps_temporal']:g}, λ_S {algo['caps_spatial']:g}, σ {algo['caps_sigma']:g})"
+    residual = f"residual gains (±{control['residual_range']:g} of each range)"
+    return [part for on, part in ((algo["caps_temporal"] or algo["caps_spatial"], ("CAPS", caps)),
+                                  (control["centre"] is not None, ("residual gains", residual)),
+                                  (algo["auto_alpha"], ("learned temperature", "learned temperature"))) if on]
+
+
 def _run_contender(source: Path, csv: Path) -> tuple[str, int, int, dict[str, tuple[float, float]]]:
     """(contender name, seed, training budget in episodes, randomised ranges: {} for none) of a
     run folder."""
@@ -117,9 +130,8 @@ def _run_contender(source: Path, csv: Path) -> tuple[str, int, int, dict[str, tu
     lam = float(cfg.algo.lam)
     name = "LSAC-PID" if lam == 1.0 else "SAC-PID" if lam == 0.0 else f"λ={lam:g}"
     name += " (SB3's SAC)" if rundir.is_sb3_run(source) else ""
-    name += "".join(f" + {adds}" for on, adds in ((cfg.algo.caps_temporal or cfg.algo.caps_spatial, "CAPS"),
-                                                  (cfg.control.centre is not None, "residual gains"),
-                                                  (cfg.algo.auto_alpha, "learned temperature")) if on)
+    config = dataclasses.asdict(cfg)
+    name += "".join(f" + {short}" for short, _ in variant_parts(config["algo"], config["control"]))
     ranges = cfg.sim.randomize.ranges()
     return f"{name}, trained {'randomised' if ranges else 'nominal'}", int(cfg.seed), int(cfg.run.episodes), ranges
 

@@ -46,8 +46,8 @@ def rank(sweeps: Sequence[Path]) -> list[tuple[Path, list[Path], tuple[float, ..
         if any(math.isnan(v) for v in iqms):
             raise LsacpidError(f"{sweep}: its runs have no final success rate or |e_m|")
         ranked.append((sweep, groups[0].runs, iqms))
-    order = sorted(range(len(ranked)), key=lambda i: (*(-v if high else v for v, (_, high) in zip(ranked[i][2], RULE)), i))
-    return [ranked[i] for i in order]
+    # a stable sort: a tie keeps the order the sweeps were named in
+    return sorted(ranked, key=lambda r: tuple(-v if high else v for v, (_, high) in zip(r[2], RULE)))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -130,15 +130,18 @@ class Step:
         return replace(self, parts=tuple(replace(p, count=n) for p, n in zip(self.parts, counts, strict=True)))
 
 
-def finished_jobs(step: Step, study: Path, before: float | None = None) -> tuple[int, ...]:
-    """Per part of ``step``, how many of its jobs have finished in the study folder ``study``
-    (the files they leave, at most the part's count); with ``before``, only those whose file was
-    written before that Unix time."""
-    def n(part: Part) -> int:
-        files = {f for g in part.marks for f in study.glob(g)
-                 if f.is_file() and (before is None or f.stat().st_mtime < before)}
-        return min(part.count, len(files) * part.jobs_per_mark)
-    return tuple(n(p) for p in step.parts)
+def mark_times(step: Step, study: Path) -> tuple[tuple[float, ...], ...]:
+    """Per part of ``step``, the write times of the files its finished jobs have left in the
+    study folder ``study`` (``Part.marks``)."""
+    return tuple(tuple(f.stat().st_mtime for f in sorted({f for g in p.marks for f in study.glob(g)}) if f.is_file())
+                 for p in step.parts)
+
+
+def finished_jobs(step: Step, times: Sequence[Sequence[float]], before: float | None = None) -> tuple[int, ...]:
+    """Per part of ``step``, how many of its jobs have finished (at most the part's count), from
+    its ``mark_times``; with ``before``, only those whose file was written before that Unix time."""
+    return tuple(min(p.count, sum(before is None or t < before for t in ts) * p.jobs_per_mark)
+                 for p, ts in zip(step.parts, times, strict=True))
 
 
 def _training(count: int, cost_s: float, *folders: str) -> Part:
@@ -188,8 +191,9 @@ def paper_steps(seeds: int, model_seeds: int, episodes: int, model_episodes: int
 Counts = Sequence[Sequence[int]]  # per step, per part: a number of jobs
 
 
-def _jobs_text(trainings: int, searches: int, tests: int) -> str:
-    return f"{trainings} trainings, {searches} searches, {tests} test jobs"
+def _jobs_text(steps: Sequence[Step]) -> str:
+    return (f"{sum(s.trainings for s in steps)} trainings, {sum(s.searches for s in steps)} searches, "
+            f"{sum(s.tests for s in steps)} test jobs")
 
 
 def _left(steps: Sequence[Step], finished: Counts) -> list[Step]:
@@ -217,14 +221,13 @@ def plan_text(steps: Sequence[Step], workers: Sequence[int], finished: Counts | 
                                      f"{s.tests} test jobs" if s.tests else "",
                                      "in-process tests" if s.count("serial") and not s.tests else "") if p)
         lines.append(f"  {s.name:<18} {what:<26} {s.cpu_s / 3600:6.2f} CPU-h")
-    jobs = _jobs_text(sum(s.trainings for s in steps), sum(s.searches for s in steps), sum(s.tests for s in steps))
-    lines.append(f"  total: {jobs}, {sum(s.cpu_s for s in steps) / 3600:.1f} CPU-hours; wall {_walls(steps, workers)}")
+    lines.append(f"  total: {_jobs_text(steps)}, {sum(s.cpu_s for s in steps) / 3600:.1f} CPU-hours; "
+                 f"wall {_walls(steps, workers)}")
     if finished is not None and any(n for f in finished for n in f):
         left = _left(steps, finished)
         done = [s.with_counts(f) for s, f in zip(steps, finished)]
-        jobs = _jobs_text(sum(s.trainings for s in done), sum(s.searches for s in done), sum(s.tests for s in done))
-        lines.append(f"  finished in {where} (make paper skips them): {jobs}; left: {sum(s.cpu_s for s in left) / 3600:.1f} CPU-hours, "
-                     f"wall {_walls(left, workers)}")
+        lines.append(f"  finished in {where} (make paper skips them): {_jobs_text(done)}; "
+                     f"left: {sum(s.cpu_s for s in left) / 3600:.1f} CPU-hours, wall {_walls(left, workers)}")
     return "\n".join(lines)
 
 
@@ -236,12 +239,12 @@ def eta_line(steps: Sequence[Step], workers: int, after: int, elapsed_s: float, 
     per step at the start and now; without them, none before and the steps done wholly."""
     import datetime as dt
 
-    none = [[0] * len(s.parts) for s in steps]
-    before = before if before is not None else none
-    finished = finished if finished is not None else [
-        [p.count for p in s.parts] if k < after else z for k, (s, z) in enumerate(zip(steps, none))]
     if after == len(steps):
         return f"study: {len(steps)}/{len(steps)} steps done in {elapsed_s / 60:.0f} min"
+    if before is None:
+        before = [[0] * len(s.parts) for s in steps]
+    if finished is None:
+        finished = [[p.count if k < after else 0 for p in s.parts] for k, s in enumerate(steps)]
     ran = sum(s.with_counts([n - b for n, b in zip(f, f0, strict=True)]).wall_s(workers)
               for s, f, f0 in zip(steps[:after], finished, before))
     scale = elapsed_s / ran if ran > 0 else 1.0
@@ -283,16 +286,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: --robust-grid: {exc}", file=sys.stderr)
         return 2
     steps = paper_steps(*values[:-1], len(grid), args.robust_trials)
+    times = None if args.study is None else [mark_times(s, args.study) for s in steps]
     if args.after is not None:
         if not 1 <= args.after <= len(steps) or args.since is None:
             print(f"error: --after must be 1..{len(steps)}, with --since", file=sys.stderr)
             return 2
         now = time.time()
-        counts = None if args.study is None else (
-            [finished_jobs(s, args.study, before=args.since) for s in steps], [finished_jobs(s, args.study) for s in steps])
+        counts = None if times is None else ([finished_jobs(s, t, before=args.since) for s, t in zip(steps, times)],
+                                             [finished_jobs(s, t) for s, t in zip(steps, times)])
         print(eta_line(steps, workers[0], args.after, now - args.since, now, *(counts or ())), flush=True)
         return 0
-    finished = None if args.study is None else [finished_jobs(s, args.study) for s in steps]
+    finished = None if times is None else [finished_jobs(s, t) for s, t in zip(steps, times)]
     print(plan_text(steps, workers, finished, str(args.study)), flush=True)
     return 0
 
