@@ -170,13 +170,14 @@ def check_robustness(paper: Path) -> None:
 
 
 def check_residual_sweep(paper: Path) -> None:
-    """The residual sweep records its centre file absolute (the workers find it, a rerun naming it
-    either way is the same sweep: it skips the finished trial) and its run the six gains of path 2."""
+    """The residual sweep records its centre file, inside the study, relative to the sweep folder
+    (the record travels with paper-save / paper-restore; a rerun naming it either way is the same
+    sweep: it skips the finished trial) and its run the six gains of path 2."""
     import yaml
 
     gains = paper / "fixed_pid" / "gains.yaml"  # PAPER_GAINS' default: the study's own fixed PID
     [trial] = yaml.safe_load((paper / "residual" / "sweep.yaml").read_text())["trials"].values()
-    assert f"control.centre={gains.resolve()}" in trial["overrides"]
+    assert "control.centre=../fixed_pid/gains.yaml" in trial["overrides"]
     centre = yaml.safe_load((paper / "residual" / "seed=0" / "config.yaml").read_text())["control"]["centre"]
     assert centre == pytest.approx(list(yaml.safe_load(gains.read_text())["path2"]["gains"].values()), rel=1e-9)
     rerun = subprocess.run([str(Path(sys.executable).parent / "lsacpid"), "sweep-lambda", "algo.lam=1", "path=path2",

@@ -6,6 +6,7 @@ import contextlib
 import csv
 import json
 import math
+import shutil
 import socket
 import sys
 import threading
@@ -27,8 +28,10 @@ from lsacpid.experiments.sweep_trials import (
     default_sweep_name,
     expand_trials,
     parse_overrides,
+    recorded_overrides,
+    resolved_overrides,
 )
-from lsacpid.storage.rundir import AGGREGATE_CSV, DONE_FILE, ERROR_FILE, TRIALS_CSV
+from lsacpid.storage.rundir import AGGREGATE_CSV, DONE_FILE, ERROR_FILE, TRIALS_CSV, read_sweep_file
 
 # A tiny, fast training run on the short test path: small network, few episodes.
 TINY = [
@@ -94,6 +97,39 @@ def test_expand_trials_makes_path_and_centre_files_absolute(tmp_path, monkeypatc
     swept = expand_trials(["path=mine.yaml,path2"], seeds=1, sweep_dir="s")
     assert [t.trial_id for t in swept] == ["path=mine.yaml__seed=0", "path=path2__seed=0"]
     assert swept[0].overrides[0] == f"path={tmp_path.resolve() / 'mine.yaml'}" and swept[1].overrides[0] == "path=path2"
+
+
+def test_sweep_file_records_a_file_in_the_study_relative(tmp_path):
+    """A file inside the study folder (the sweep folder's parent) is recorded relative to the
+    sweep folder, one outside it absolute; a recorded relative file resolves against the sweep
+    folder; other overrides pass unchanged."""
+    study = tmp_path / "study"
+    overrides = [f"control.centre={study / 'fixed_pid' / 'gains.yaml'}", f"path={tmp_path / 'track.yaml'}",
+                 "path=path2", "algo.lam=1", "run.out_dir=x.yaml"]
+    recorded = recorded_overrides(overrides, study / "residual")
+    assert recorded == ["control.centre=../fixed_pid/gains.yaml", *overrides[1:]]
+    assert resolved_overrides(recorded, study / "residual") == [o.replace(str(tmp_path), str(tmp_path.resolve()))
+                                                               for o in overrides]
+
+
+def test_a_study_moved_elsewhere_holds_the_same_sweep(tmp_path):
+    """make paper's residual sweep recorded its centre file, inside the study, by its absolute
+    path: the study restored into a checkout elsewhere stopped as "holds another sweep". Records
+    now compare by the file they resolve to: the moved study continues (its finished trial is
+    skipped), and an absolute record of the same file is the same sweep, rewritten relative."""
+    study = tmp_path / "here" / "study"
+    study.mkdir(parents=True)
+    shutil.copy(TINY[0].split("=", 1)[1], study / "track.yaml")
+    run_sweep([f"path={study / 'track.yaml'}", *TINY[1:]], seeds=1, sweep_dir=study / "s")
+    assert read_sweep_file(study / "s")["seed=0"]["overrides"][0] == "path=../track.yaml"
+    moved = tmp_path / "there" / "study"
+    moved.parent.mkdir()
+    shutil.move(study, moved)
+    assert run_sweep([f"path={moved / 'track.yaml'}", *TINY[1:]], seeds=1, sweep_dir=moved / "s").skipped == ["seed=0"]
+    sweep_file = moved / "s" / "sweep.yaml"
+    sweep_file.write_text(sweep_file.read_text().replace("path=../track.yaml", f"path={moved / 'track.yaml'}"))
+    assert run_sweep([f"path={moved / 'track.yaml'}", *TINY[1:]], seeds=1, sweep_dir=moved / "s").skipped == ["seed=0"]
+    assert "path=../track.yaml" in sweep_file.read_text()
 
 
 def test_default_sweep_name_is_stable():

@@ -38,6 +38,8 @@ from lsacpid.experiments.sweep_trials import (
     Trial,
     expand_trials,
     failed_result,
+    recorded_overrides,
+    resolved_overrides,
     run_trial,
 )
 from lsacpid.storage import rundir
@@ -64,11 +66,17 @@ class SweepReport:
 def _merged_trials(sweep_dir: Path, trials: Sequence[Trial]) -> dict[str, dict[str, Any]]:
     """``sweep.yaml``'s trials, which must be exactly these (nothing written): a sweep folder
     holds one grid, so that ``aggregate.csv`` and ``plot`` describe the same trials. Another
-    grid (other swept values, seeds or fixed overrides) is a ``ConfigError``."""
+    grid (other swept values, seeds or fixed overrides) is a ``ConfigError``. Files named by
+    overrides compare by where they resolve to, so that a record written elsewhere (another
+    working directory, a study restored into another checkout) is the same grid."""
     known = rundir.read_sweep_file(sweep_dir)
-    mine = {t.trial_id: {"overrides": list(t.overrides), "swept": dict(t.swept),
+    mine = {t.trial_id: {"overrides": recorded_overrides(t.overrides, sweep_dir), "swept": dict(t.swept),
                          **({"trainer": t.trainer} if t.trainer != TRAINERS[0] else {})} for t in trials}
-    if known and known != mine:
+
+    def resolved(grid: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        return {tid: {**e, "overrides": resolved_overrides(e.get("overrides", []), sweep_dir)} for tid, e in grid.items()}
+
+    if known and resolved(known) != resolved(mine):
         raise ConfigError(f"{sweep_dir} holds another sweep ({_grid_text(known)}), not this one "
                           f"({_grid_text(mine)}); rerun its own command to continue it, or choose another --name")
     return mine

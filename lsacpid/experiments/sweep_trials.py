@@ -22,6 +22,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
 import re
 import traceback
 from collections.abc import Sequence
@@ -108,12 +109,47 @@ def parse_overrides(overrides: Sequence[str]) -> tuple[list[str], list[tuple[str
 
 def _absolute(key: str, value: str) -> str:
     """A relative YAML file given to a ``FILE_KEYS`` key (``path=``, ``control.centre=``) made
-    absolute, so that workers whose working directory differs (Ray) find it and ``sweep.yaml``
-    records which file it was (a rerun from elsewhere naming the same file is the same sweep);
-    any other value unchanged."""
+    absolute, so that workers whose working directory differs (Ray) find it and a rerun from
+    elsewhere naming the same file is the same sweep (``sweep.yaml`` records it by
+    ``recorded_overrides``); any other value unchanged."""
     if key in FILE_KEYS and Path(value).suffix in (".yaml", ".yml") and Path(value).is_file():
         return str(Path(value).resolve())
     return value
+
+
+def _file_override(override: str) -> tuple[str, Path] | None:
+    """(key, file) of a ``FILE_KEYS`` override whose value names a YAML file; None otherwise."""
+    key, sep, value = override.partition("=")
+    if sep and key.lstrip("+~") in FILE_KEYS and Path(value).suffix in (".yaml", ".yml"):
+        return key, Path(value)
+    return None
+
+
+def recorded_overrides(overrides: Sequence[str], sweep_dir: Path) -> list[str]:
+    """A trial's overrides as ``sweep.yaml`` records them: a file inside the study folder (the
+    sweep folder's parent: ``make paper``'s fixed-PID gains) relative to the sweep folder, so
+    that the record travels with the study (``make paper-save`` / ``paper-restore`` into a
+    checkout elsewhere); a file outside it absolute, where it stays."""
+    study = sweep_dir.resolve().parent
+    out = []
+    for override in overrides:
+        found = _file_override(override)
+        if found and found[1].is_absolute() and found[1].is_relative_to(study):
+            override = f"{found[0]}={os.path.relpath(found[1], sweep_dir.resolve())}"
+        out.append(override)
+    return out
+
+
+def resolved_overrides(overrides: Sequence[str], sweep_dir: Path) -> list[str]:
+    """Recorded overrides with each relative file resolved against the sweep folder: the form
+    in which two records of one sweep compare equal, wherever the study lies now."""
+    out = []
+    for override in overrides:
+        found = _file_override(override)
+        if found and not found[1].is_absolute():
+            override = f"{found[0]}={(sweep_dir.resolve() / found[1]).resolve()}"
+        out.append(override)
+    return out
 
 
 def trial_id(pairs: Sequence[tuple[str, str]]) -> str:
