@@ -3,7 +3,7 @@ trials:
     overrides:
     - algo.lam=1
     - path=path2
-    - control.centre=/work/wt_run/runs/paper/fixed_pid/gains.yaml
+    - control.centre=../fixed_pid/gains.yaml
     - run.episodes=200
     - seed=0
     swept:
@@ -12,7 +12,7 @@ trials:
     overrides:
     - algo.lam=1
     - path=path2
-    - control.centre=/work/wt_run/runs/paper/fixed_pid/gains.yaml
+    - control.centre=../fixed_pid/gains.yaml
     - run.episodes=200
     - seed=1
     swept:
@@ -21,7 +21,7 @@ trials:
     overrides:
     - algo.lam=1
     - path=path2
-    - control.centre=/work/wt_run/runs/paper/fixed_pid/gains.yaml
+    - control.centre=../fixed_pid/gains.yaml
     - run.episodes=200
     - seed=2
     swept:
@@ -30,7 +30,7 @@ trials:
     overrides:
     - algo.lam=1
     - path=path2
-    - control.centre=/work/wt_run/runs/paper/fixed_pid/gains.yaml
+    - control.centre=../fixed_pid/gains.yaml
     - run.episodes=200
     - seed=3
     swept:
@@ -39,7 +39,7 @@ trials:
     overrides:
     - algo.lam=1
     - path=path2
-    - control.centre=/work/wt_run/runs/paper/fixed_pid/gains.yaml
+    - control.centre=../fixed_pid/gains.yaml
     - run.episodes=200
     - seed=4
     swept:
