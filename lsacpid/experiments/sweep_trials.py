@@ -25,7 +25,7 @@ import math
 import os
 import re
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -107,22 +107,28 @@ def parse_overrides(overrides: Sequence[str]) -> tuple[list[str], list[tuple[str
     return fixed, swept
 
 
+def _names_yaml(key: str, value: str) -> bool:
+    """Whether an override ``key=value`` gives a ``FILE_KEYS`` key a YAML file name."""
+    return key.lstrip("+~") in FILE_KEYS and Path(value).suffix in (".yaml", ".yml")
+
+
 def _absolute(key: str, value: str) -> str:
     """A relative YAML file given to a ``FILE_KEYS`` key (``path=``, ``control.centre=``) made
     absolute, so that workers whose working directory differs (Ray) find it and a rerun from
     elsewhere naming the same file is the same sweep (``sweep.yaml`` records it by
     ``recorded_overrides``); any other value unchanged."""
-    if key in FILE_KEYS and Path(value).suffix in (".yaml", ".yml") and Path(value).is_file():
+    if _names_yaml(key, value) and Path(value).is_file():
         return str(Path(value).resolve())
     return value
 
 
-def _file_override(override: str) -> tuple[str, Path] | None:
-    """(key, file) of a ``FILE_KEYS`` override whose value names a YAML file; None otherwise."""
-    key, sep, value = override.partition("=")
-    if sep and key.lstrip("+~") in FILE_KEYS and Path(value).suffix in (".yaml", ".yml"):
-        return key, Path(value)
-    return None
+def _map_files(overrides: Sequence[str], change: Callable[[Path], Path]) -> list[str]:
+    """``overrides`` with ``change`` applied to each YAML file a ``FILE_KEYS`` key names."""
+    out = []
+    for override in overrides:
+        key, sep, value = override.partition("=")
+        out.append(f"{key}={change(Path(value))}" if sep and _names_yaml(key, value) else override)
+    return out
 
 
 def recorded_overrides(overrides: Sequence[str], sweep_dir: Path) -> list[str]:
@@ -130,26 +136,16 @@ def recorded_overrides(overrides: Sequence[str], sweep_dir: Path) -> list[str]:
     sweep folder's parent: ``make paper``'s fixed-PID gains) relative to the sweep folder, so
     that the record travels with the study (``make paper-save`` / ``paper-restore`` into a
     checkout elsewhere); a file outside it absolute, where it stays."""
-    study = sweep_dir.resolve().parent
-    out = []
-    for override in overrides:
-        found = _file_override(override)
-        if found and found[1].is_absolute() and found[1].is_relative_to(study):
-            override = f"{found[0]}={os.path.relpath(found[1], sweep_dir.resolve())}"
-        out.append(override)
-    return out
+    here = sweep_dir.resolve()
+    return _map_files(overrides, lambda f: Path(os.path.relpath(f, here))
+                      if f.is_absolute() and f.is_relative_to(here.parent) else f)
 
 
 def resolved_overrides(overrides: Sequence[str], sweep_dir: Path) -> list[str]:
     """Recorded overrides with each relative file resolved against the sweep folder: the form
     in which two records of one sweep compare equal, wherever the study lies now."""
-    out = []
-    for override in overrides:
-        found = _file_override(override)
-        if found and not found[1].is_absolute():
-            override = f"{found[0]}={(sweep_dir.resolve() / found[1]).resolve()}"
-        out.append(override)
-    return out
+    here = sweep_dir.resolve()
+    return _map_files(overrides, lambda f: f if f.is_absolute() else (here / f).resolve())
 
 
 def trial_id(pairs: Sequence[tuple[str, str]]) -> str:
