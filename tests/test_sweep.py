@@ -362,7 +362,8 @@ def test_ray_address_is_checked_for_grpc(tcp_server, monkeypatch):
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="pidfds (the stop-with-driver watch) are Linux-only")
 def test_local_workers_die_with_a_killed_driver(tmp_path):
     """kill -9 of the sweep driver takes its workers down too (they would go on writing the trial
-    folders that a rerun resumes)."""
+    folders that a rerun resumes), and quietly: a worker stopped so ends at a checkpoint, with no
+    traceback in the log for the outcome it can no longer send."""
     import signal
     import subprocess
     import time
@@ -378,7 +379,9 @@ def test_local_workers_die_with_a_killed_driver(tmp_path):
     overrides = [o for o in TINY if not o.startswith("run.episodes")] + ["run.episodes=100000"]
     code = ("import sys; from lsacpid.experiments.sweep import run_sweep; "
             f"run_sweep(sys.argv[1:], 1, {str(tmp_path / 'sw')!r}, workers=1)")
-    driver = subprocess.Popen([sys.executable, "-c", code, *overrides])
+    log = tmp_path / "stderr.log"
+    with log.open("w") as err:  # the workers (forked by the driver's fork server) share it
+        driver = subprocess.Popen([sys.executable, "-c", code, *overrides], stderr=err)
     try:
         deadline = time.monotonic() + 60
         while not (tmp_path / "sw").is_dir() or not list((tmp_path / "sw").glob("*/metrics.csv")):
@@ -395,6 +398,8 @@ def test_local_workers_die_with_a_killed_driver(tmp_path):
     finally:
         if driver.poll() is None:
             driver.kill()
+    assert list((tmp_path / "sw").glob("*/checkpoints/latest.pt"))
+    assert "Traceback" not in log.read_text(), log.read_text()
 
 
 def test_a_sweep_folder_holds_one_grid(tmp_path):

@@ -16,6 +16,7 @@ dead worker breaks the whole pool, is not used for this reason).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import select
 import signal
@@ -98,7 +99,9 @@ class JobDied:
 
 def _run_job(conn: Connection, driver_pid: int, fn: Callable, args: tuple) -> None:
     """Child side of ``each_in_own_process``: send ("ok", result) or ("raised", exception).
-    SIGINT is ignored: Ctrl-C reaches the driver, which stops its jobs with SIGTERM."""
+    SIGINT is ignored: Ctrl-C reaches the driver, which stops its jobs with SIGTERM. A job whose
+    driver died (stopped by :func:`_stop_with_driver`) has no one to send to and ends quietly:
+    its files (a training's checkpoint) hold what a rerun needs."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _stop_with_driver(driver_pid)
     try:
@@ -107,8 +110,11 @@ def _run_job(conn: Connection, driver_pid: int, fn: Callable, args: tuple) -> No
         outcome = ("raised", exc)
     try:
         conn.send(outcome)
+    except OSError:  # a broken pipe: the driver is gone (killed), no one is left to tell
+        pass
     except Exception as exc:  # an unpicklable result or exception
-        conn.send(("raised", RuntimeError(f"{type(exc).__name__}: {exc}")))
+        with contextlib.suppress(OSError):
+            conn.send(("raised", RuntimeError(f"{type(exc).__name__}: {exc}")))
     conn.close()
 
 
