@@ -110,10 +110,10 @@ def _run_job(conn: Connection, driver_pid: int, fn: Callable, args: tuple) -> No
         outcome = ("raised", exc)
     try:
         conn.send(outcome)
-    except OSError:  # a broken pipe: the driver is gone (killed), no one is left to tell
+    except ConnectionError:  # a broken pipe: the driver is gone (killed), no one is left to tell
         pass
     except Exception as exc:  # an unpicklable result or exception
-        with contextlib.suppress(OSError):
+        with contextlib.suppress(ConnectionError):
             conn.send(("raised", RuntimeError(f"{type(exc).__name__}: {exc}")))
     conn.close()
 

@@ -95,7 +95,8 @@ def parse_overrides(overrides: Sequence[str]) -> tuple[list[str], list[tuple[str
             raise ConfigError("seed is set by --seeds (seeds 0..K-1); drop the seed override")
         if not ov.is_sweep_override():
             value = ov.get_value_element_as_str()
-            fixed.append(ov.input_line if _absolute(key, value) == value else f"{key}={_absolute(key, value)}")
+            absolute = _absolute(key, value)
+            fixed.append(ov.input_line if absolute == value else f"{key}={absolute}")
             continue
         try:
             values = list(ov.sweep_string_iterator())
